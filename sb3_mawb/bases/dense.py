@@ -1,0 +1,140 @@
+"""Globally supported comparison bases: Fourier, Gaussian RBF grid, polynomial (sections 2.4.2-2.4.4)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from numba import njit
+
+from sb3_mawb.bases.base import Basis
+
+
+def _grid(n_dims: int, n_per_dim: int) -> np.ndarray:
+    """All integer vectors in ``{0..n_per_dim-1}^D``, shape ``(n_per_dim^D, D)``, the last dimension fastest."""
+    return np.asarray(list(itertools.product(range(n_per_dim), repeat=n_dims)), dtype=np.float64).reshape(
+        -1, n_dims
+    )
+
+
+class DenseBasis(Basis):
+    """A basis whose functions are all evaluated at every state (no compact support)."""
+
+    def __init__(self, n_dims: int, n_basis: int, shrink: np.ndarray | None = None) -> None:
+        self.n_dims = int(n_dims)
+        self._n_basis = int(n_basis)
+        self.max_active = self._n_basis
+        self._shrink = np.ones(n_basis) if shrink is None else np.asarray(shrink, dtype=np.float64)
+
+    @property
+    def n_basis(self) -> int:
+        """The number of functions."""
+        return self._n_basis
+
+    @property
+    def shrink(self) -> np.ndarray:
+        """Per-function step-size divisors."""
+        return self._shrink
+
+
+class FourierBasis(DenseBasis):
+    """The full Fourier cosine basis of Konidaris et al. (2011), section 2.4.4.
+
+    ``phi_c(s) = cos(pi c . s)`` for every ``c in {0..order}^D``: ``(order + 1)^D`` functions. Each function's
+    step size is divided by ``||c||`` (1 for ``c = 0``), SPEC section 4.
+
+    :param n_dims: D.
+    :param order: the largest coefficient per dimension.
+    """
+
+    def __init__(self, n_dims: int, order: int) -> None:
+        if order < 0:
+            raise ValueError(f"Fourier order must be >= 0, got {order}.")
+        self.order = int(order)
+        self.coefficients = _grid(n_dims, order + 1)
+        norms = np.linalg.norm(self.coefficients, axis=1)
+        super().__init__(n_dims, len(self.coefficients), shrink=np.where(norms > 0, norms, 1.0))
+        self._pi_c = np.pi * self.coefficients
+
+    def active_into(self, s: np.ndarray, idx: np.ndarray, val: np.ndarray) -> int:
+        """Every function, with value ``cos(pi c . s)``."""
+        return _fourier(self._pi_c, s, idx, val)
+
+
+class RBFBasis(DenseBasis):
+    """Gaussian radial basis functions on a regular grid of ``k`` centres per dimension (section 2.4.2).
+
+    Centres at ``i / (k - 1)`` (0.5 when ``k = 1``), ``phi(s) = exp(-||s - mu||^2 / (2 sigma^2))`` with
+    ``sigma = width / (k - 1)`` (``width`` for ``k = 1``); ``k^D`` functions.
+
+    :param n_dims: D.
+    :param n_per_dim: centres per dimension k.
+    :param width: the standard deviation in units of the centre spacing.
+    """
+
+    def __init__(self, n_dims: int, n_per_dim: int, width: float = 1.0) -> None:
+        if n_per_dim < 1:
+            raise ValueError(f"RBF needs at least one centre per dimension, got {n_per_dim}.")
+        if width <= 0:
+            raise ValueError(f"RBF width must be > 0, got {width}.")
+        spacing = 1.0 / (n_per_dim - 1) if n_per_dim > 1 else 1.0
+        self.centres = _grid(n_dims, n_per_dim) * spacing if n_per_dim > 1 else np.full((1, n_dims), 0.5)
+        self.sigma = float(width * spacing)
+        super().__init__(n_dims, len(self.centres))
+
+    def active_into(self, s: np.ndarray, idx: np.ndarray, val: np.ndarray) -> int:
+        """Every function, with its Gaussian value."""
+        return _rbf(self.centres, 0.5 / self.sigma**2, s, idx, val)
+
+
+class PolynomialBasis(DenseBasis):
+    """The polynomial basis ``prod_d s_d^{c_d}`` for every ``c in {0..order}^D`` (section 2.4.3).
+
+    :param n_dims: D.
+    :param order: the largest exponent per dimension.
+    """
+
+    def __init__(self, n_dims: int, order: int) -> None:
+        if order < 0:
+            raise ValueError(f"Polynomial order must be >= 0, got {order}.")
+        self.order = int(order)
+        self.exponents = _grid(n_dims, order + 1).astype(np.int64)
+        super().__init__(n_dims, len(self.exponents))
+
+    def active_into(self, s: np.ndarray, idx: np.ndarray, val: np.ndarray) -> int:
+        """Every function, with its monomial value."""
+        return _polynomial(self.exponents, s, idx, val)
+
+
+@njit(cache=True)
+def _fourier(pi_c, s, idx, val):  # pragma: no cover - compiled
+    for i in range(pi_c.shape[0]):
+        x = 0.0
+        for d in range(pi_c.shape[1]):
+            x += pi_c[i, d] * s[d]
+        idx[i] = i
+        val[i] = np.cos(x)
+    return pi_c.shape[0]
+
+
+@njit(cache=True)
+def _rbf(centres, inv_two_sigma2, s, idx, val):  # pragma: no cover - compiled
+    for i in range(centres.shape[0]):
+        x = 0.0
+        for d in range(centres.shape[1]):
+            diff = s[d] - centres[i, d]
+            x += diff * diff
+        idx[i] = i
+        val[i] = np.exp(-x * inv_two_sigma2)
+    return centres.shape[0]
+
+
+@njit(cache=True)
+def _polynomial(exponents, s, idx, val):  # pragma: no cover - compiled
+    for i in range(exponents.shape[0]):
+        x = 1.0
+        for d in range(exponents.shape[1]):
+            x *= s[d] ** exponents[i, d]
+        idx[i] = i
+        val[i] = x
+    return exponents.shape[0]

@@ -1,0 +1,125 @@
+"""Mapping observations onto the unit cube (SPEC section 1)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from gymnasium import spaces
+from numba import njit
+
+#: A finite bound larger than this in magnitude is treated like an infinite one.
+MAX_FINITE_BOUND = 1e6
+#: Scaled states are clipped to [0, UPPER]: the order-0 tiles are half-open, and 1.0 itself must stay covered.
+UPPER = 1.0 - 1e-12
+
+
+class ObservationScaler:
+    """Scale observations to ``s = (x - low) / (high - low)`` in ``[0, 1]^D`` and clip (SPEC section 1).
+
+    :param observation_space: the environment's observation space; must be a one-dimensional ``Box``.
+    :param observation_bounds: optional ``(low, high)`` pair (scalars or length-D sequences) overriding the
+        Box bounds. Needed for every dimension whose Box bound is infinite or larger than 1e6 in magnitude.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        observation_bounds: tuple[float | Sequence[float], float | Sequence[float]] | None = None,
+    ) -> None:
+        if not isinstance(observation_space, spaces.Box):
+            raise TypeError(
+                f"sb3_mawb bases need a Box observation space, got {observation_space!r}. "
+                "Wrap the environment (e.g. gymnasium.wrappers.FlattenObservation) to give a flat Box."
+            )
+        if len(observation_space.shape) != 1:
+            raise ValueError(
+                f"sb3_mawb bases need a one-dimensional Box observation, got shape {observation_space.shape}. "
+                "Flatten it with gymnasium.wrappers.FlattenObservation."
+            )
+        n_dims = observation_space.shape[0]
+        if observation_bounds is None:
+            low = np.asarray(observation_space.low, dtype=np.float64)
+            high = np.asarray(observation_space.high, dtype=np.float64)
+            for d in range(n_dims):
+                for name, value in (("low", low[d]), ("high", high[d])):
+                    if not np.isfinite(value) or abs(value) > MAX_FINITE_BOUND:
+                        raise ValueError(
+                            f"Observation dimension {d} has {name} bound {value}, which cannot be scaled to [0, 1]. "
+                            "Pass observation_bounds=(low, high) in features_extractor_kwargs with finite bounds "
+                            "for every dimension, e.g. observation_bounds=([-1.0] * D, [1.0] * D)."
+                        )
+        else:
+            if len(observation_bounds) != 2:
+                raise ValueError(
+                    f"observation_bounds must be a (low, high) pair, got {observation_bounds!r}."
+                )
+            low = np.broadcast_to(np.asarray(observation_bounds[0], dtype=np.float64), (n_dims,)).copy()
+            high = np.broadcast_to(np.asarray(observation_bounds[1], dtype=np.float64), (n_dims,)).copy()
+            if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+                raise ValueError(f"observation_bounds must be finite, got low={low}, high={high}.")
+        if np.any(high <= low):
+            bad = int(np.argmax(high <= low))
+            raise ValueError(
+                f"Observation dimension {bad} has high ({high[bad]}) <= low ({low[bad]}); "
+                "pass observation_bounds=(low, high) with high > low in every dimension."
+            )
+        self.n_dims = n_dims
+        self.low = low
+        self.high = high
+        self.inv_range = 1.0 / (high - low)
+
+    def check(self, observation: np.ndarray, where: str) -> np.ndarray:
+        """Return ``observation`` as a float64 array of shape ``(n, D)``; reject NaN/inf and wrong shapes.
+
+        :param observation: one observation ``(D,)`` or a batch ``(n, D)``.
+        :param where: words naming where the observation came from (e.g. ``"at step 123"``), for the error.
+        """
+        obs = np.asarray(observation, dtype=np.float64)
+        if obs.ndim == 1:
+            obs = obs[None, :]
+        if obs.ndim != 2 or obs.shape[1] != self.n_dims:
+            raise ValueError(
+                f"Observation {where} has shape {np.shape(observation)}, expected ({self.n_dims},) or "
+                f"(n_envs, {self.n_dims})."
+            )
+        if not np.all(np.isfinite(obs)):
+            bad = np.argwhere(~np.isfinite(obs))[0]
+            raise ValueError(
+                f"Observation {where} contains {obs[bad[0], bad[1]]} in dimension {int(bad[1])}; "
+                "NaN and inf cannot be scaled. Nothing was updated: the model is unchanged and can be saved. "
+                "Fix or filter the environment's observations (e.g. a gymnasium wrapper) and continue."
+            )
+        return obs
+
+    def scale(self, obs: np.ndarray) -> tuple[np.ndarray, int]:
+        """Scale a checked batch ``(n, D)`` to the unit cube; return it and the number of clipped samples."""
+        out = np.empty_like(obs)
+        n_clipped = 0
+        for i in range(obs.shape[0]):
+            n_clipped += scale_into(obs[i], self.low, self.inv_range, out[i]) == 1
+        return out, n_clipped
+
+
+@njit(cache=True)
+def scale_into(x: np.ndarray, low: np.ndarray, inv_range: np.ndarray, out: np.ndarray) -> int:
+    """Write the scaled, clipped ``x`` into ``out``; return 1 if any value was clipped, 0 if none, -1 if not finite.
+
+    On -1 ``out`` is left in an unspecified state and nothing else is touched (SPEC section 1).
+    """
+    clipped = 0
+    for d in range(x.shape[0]):
+        v = x[d]
+        if not np.isfinite(v):
+            return -1
+        s = (v - low[d]) * inv_range[d]
+        if s < 0.0:
+            s = 0.0
+            clipped = 1
+        elif s > 1.0:
+            s = UPPER
+            clipped = 1
+        elif s > UPPER:
+            s = UPPER
+        out[d] = s
+    return clipped

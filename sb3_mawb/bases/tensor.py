@@ -1,0 +1,233 @@
+"""Fixed tensor-product bases: wavelet tilings, tile coding, and the multiresolution wavelet basis (section 3.3)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from sb3_mawb.bases.atoms import FamilyTable, active_translations, atom_value
+from sb3_mawb.bases.base import Basis
+from sb3_mawb.wavelets import KIND_PERIODIC, Family
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One dimension of a tensor block: the atoms ``c * f(r (x + shift) - k)`` for ``k`` in ``translations``."""
+
+    family: Family
+    resolution: int
+    shift: float = 0.0
+    translations: tuple[int, ...] = ()
+
+    @staticmethod
+    def of(family: Family, resolution: int, shift: float = 0.0) -> Factor:
+        """The factor with every translation that meets ``[0, 1]`` (the family's own rule when unshifted)."""
+        if shift == 0.0:
+            ks = tuple(int(k) for k in family.translations(resolution))
+        else:
+            a, b = family.support
+            lo = math.floor(resolution * shift - b) + 1
+            hi = math.ceil(resolution * (1.0 + shift) - a) - 1
+            ks = tuple(range(lo, hi + 1))
+        return Factor(family, int(resolution), float(shift), ks)
+
+
+class TensorBasis(Basis):
+    """A union of tensor-product blocks over ``[0, 1]^D`` (eq. 3.x tilings of section 3.3.1).
+
+    Block ``b`` holds every product ``prod_d c_d f_d(r_d (s_d + shift_d) - k_d)`` over its factors' translations;
+    a state's active tiles are the products of each dimension's active atoms, so evaluation costs the number
+    of active tiles (section 6.3).
+
+    :param n_dims: the number of state dimensions D.
+    :param blocks: a list of blocks, each a sequence of D :class:`Factor`.
+    :param shrink: optional per-function step-size divisors.
+    """
+
+    def __init__(self, n_dims: int, blocks: list[list[Factor]], shrink: np.ndarray | None = None) -> None:
+        if not blocks:
+            raise ValueError("A tensor basis needs at least one block.")
+        self.n_dims = int(n_dims)
+        families: list[Family] = []
+        for block in blocks:
+            if len(block) != n_dims:
+                raise ValueError(f"Each block needs one factor per dimension ({n_dims}), got {len(block)}.")
+            for f in block:
+                if f.family not in families:
+                    families.append(f.family)
+        self.families = FamilyTable(families)
+        self.blocks = blocks
+        n_blocks = len(blocks)
+        width = max(max(f.translations) - min(f.translations) + 1 for block in blocks for f in block)
+        self._bd_int = np.zeros((n_blocks, n_dims, 4), dtype=np.int64)  # family, resolution, k_lo, n_full
+        self._bd_float = np.zeros((n_blocks, n_dims, 2), dtype=np.float64)  # shift, normaliser c
+        self._local = -np.ones((n_blocks, n_dims, width), dtype=np.int64)
+        self._stride = np.zeros((n_blocks, n_dims), dtype=np.int64)
+        self._offset = np.zeros(n_blocks, dtype=np.int64)
+        total = 0
+        max_active = 0
+        for b, block in enumerate(blocks):
+            self._offset[b] = total
+            stride = 1
+            active = 1
+            for d in reversed(range(n_dims)):
+                f = block[d]
+                ks = np.asarray(f.translations, dtype=np.int64)
+                k_lo = int(ks.min())
+                self._bd_int[b, d] = (
+                    self.families.index(f.family),
+                    f.resolution,
+                    k_lo,
+                    int(ks.max()) - k_lo + 1,
+                )
+                self._bd_float[b, d] = (f.shift, f.family.normaliser(f.resolution))
+                self._local[b, d, ks - k_lo] = np.arange(len(ks))
+                self._stride[b, d] = stride
+                stride *= len(ks)
+                if f.family.kind == KIND_PERIODIC:
+                    active *= len(ks)
+                else:
+                    active *= min(len(ks), int(math.ceil(f.family.support[1] - f.family.support[0])) + 1)
+            total += stride
+            max_active += active
+        self._n_basis = total
+        self.max_active = max_active
+        self._scratch_k = np.zeros((n_dims, width), dtype=np.int64)
+        self._scratch_v = np.zeros((n_dims, width), dtype=np.float64)
+        self._shrink = np.ones(total) if shrink is None else np.asarray(shrink, dtype=np.float64)
+
+    @property
+    def n_basis(self) -> int:
+        """The number of tiles, ``sum over blocks of prod_d (number of translations)``."""
+        return self._n_basis
+
+    @property
+    def shrink(self) -> np.ndarray:
+        """Per-function step-size divisors (ones)."""
+        return self._shrink
+
+    def active_into(self, s: np.ndarray, idx: np.ndarray, val: np.ndarray) -> int:
+        """Ids and values of the tiles nonzero at ``s`` (see :class:`Basis`)."""
+        f = self.families
+        return _tensor_active(
+            s, f.ints, f.floats, f.tables, f.lengths, self._bd_int, self._bd_float, self._local,
+            self._stride, self._offset, self._scratch_k, self._scratch_v, idx, val,
+        )  # fmt: skip
+
+
+@njit(cache=True)
+def _tensor_active(
+    s,
+    fam_ints,
+    fam_floats,
+    fam_tables,
+    fam_lengths,
+    bd_int,
+    bd_float,
+    local,
+    stride,
+    offset,
+    act_k,
+    act_v,
+    idx,
+    val,
+):  # pragma: no cover - compiled
+    n_out = 0
+    n_blocks, n_dims = bd_int.shape[0], bd_int.shape[1]
+    n_act = np.zeros(n_dims, dtype=np.int64)
+    pos = np.zeros(n_dims, dtype=np.int64)
+    for b in range(n_blocks):
+        empty = False
+        for d in range(n_dims):
+            fam = bd_int[b, d, 0]
+            r = bd_int[b, d, 1]
+            k_lo = bd_int[b, d, 2]
+            n_full = bd_int[b, d, 3]
+            u0 = r * (s[d] + bd_float[b, d, 0])
+            c = bd_float[b, d, 1]
+            if fam_ints[fam, 0] == KIND_PERIODIC:
+                k_first, k_last = k_lo, k_lo + n_full - 1
+            else:
+                k_first, k_last = active_translations(fam_ints, fam_floats, fam, u0)
+                k_first = max(k_first, k_lo)
+                k_last = min(k_last, k_lo + n_full - 1)
+            m = 0
+            for k in range(k_first, k_last + 1):
+                li = local[b, d, k - k_lo]
+                if li < 0:
+                    continue
+                v = atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, fam, u0 - k)
+                if v != 0.0:
+                    act_k[d, m] = li * stride[b, d]
+                    act_v[d, m] = c * v
+                    m += 1
+            n_act[d] = m
+            if m == 0:
+                empty = True
+                break
+        if empty:
+            continue
+        for d in range(n_dims):
+            pos[d] = 0
+        while True:
+            tile = offset[b]
+            v = 1.0
+            for d in range(n_dims):
+                tile += act_k[d, pos[d]]
+                v *= act_v[d, pos[d]]
+            idx[n_out] = tile
+            val[n_out] = v
+            n_out += 1
+            d = n_dims - 1
+            while d >= 0:
+                pos[d] += 1
+                if pos[d] < n_act[d]:
+                    break
+                pos[d] = 0
+                d -= 1
+            if d < 0:
+                break
+    return n_out
+
+
+def wavelet_tensor_basis(n_dims: int, family: Family, scale: int) -> TensorBasis:
+    """The full tensor product of ``family`` at ``scale`` in every dimension: ``(2^j + n)^D`` tiles (section 3.3.1)."""
+    resolution = family.base_resolution * 2**scale
+    return TensorBasis(n_dims, [[Factor.of(family, resolution) for _ in range(n_dims)]])
+
+
+def tile_coding_basis(n_dims: int, tile_family: Family, n_tiles: int, n_tilings: int = 1) -> TensorBasis:
+    """Tile coding: ``n_tilings`` grids of ``n_tiles`` per dimension, tiling ``t`` offset by ``t / (n_tilings n_tiles)``.
+
+    One tiling (the default) is the disjoint tile coding of section 3.5.1; it equals the order-0 B-spline
+    (Haar) basis at resolution ``n_tiles``.
+    """
+    blocks = []
+    for t in range(n_tilings):
+        shift = t / (n_tilings * n_tiles)
+        blocks.append([Factor.of(tile_family, n_tiles, shift) for _ in range(n_dims)])
+    return TensorBasis(n_dims, blocks)
+
+
+def multiresolution_basis(
+    n_dims: int, father: Family, mother: Family, scale: int, max_scale: int
+) -> TensorBasis:
+    """Father tiles at ``scale`` plus every cross tile with a mother factor at scales ``scale..max_scale`` (section 3.3.1).
+
+    At each level ``l`` the cross tiles are the products with factor ``G_d`` in {father, mother} at level ``l``
+    and at least one mother factor; there are ``2^D - 1`` such blocks per level.
+    """
+    if max_scale < scale:
+        raise ValueError(f"max_scale ({max_scale}) must be >= scale ({scale}).")
+    blocks = [[Factor.of(father, father.base_resolution * 2**scale) for _ in range(n_dims)]]
+    for level in range(scale, max_scale + 1):
+        r_f = father.base_resolution * 2**level
+        r_m = mother.base_resolution * 2**level
+        for pattern in itertools.product((False, True), repeat=n_dims):
+            if any(pattern):
+                blocks.append([Factor.of(mother, r_m) if m else Factor.of(father, r_f) for m in pattern])
+    return TensorBasis(n_dims, blocks)

@@ -1,0 +1,6 @@
+"""The SB3 algorithm: ``AdaptiveLinearSarsa`` and its policy."""
+
+from sb3_mawb.sarsa.policies import BasisExtractor, WaveletPolicy
+from sb3_mawb.sarsa.sarsa import AdaptiveLinearSarsa
+
+__all__ = ["AdaptiveLinearSarsa", "BasisExtractor", "WaveletPolicy"]

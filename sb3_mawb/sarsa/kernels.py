@@ -1,0 +1,181 @@
+"""Compiled per-step kernels of linear Sarsa(lambda): action selection, sparse traces, alpha bounds (SPEC section 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+#: indices into the float parameter vector handed to :func:`sarsa_step`
+P_GAMMA, P_LAMBDA, P_TRACE_THRESHOLD, P_REPLACING, P_ALPHA_BOUNDS = range(5)
+
+
+class TraceStore:
+    """The nonzero eligibility traces, kept as a list of ``(function id, action, value)`` entries.
+
+    ``pos[i, a]`` is the entry of ``(i, a)`` or -1. Entries below ``trace_threshold`` in magnitude are dropped,
+    so a step costs the number of live traces, not the number of weights (DESIGN.md, the hot path).
+
+    :param capacity: the number of function ids.
+    :param n_actions: the number of actions.
+    """
+
+    def __init__(self, capacity: int, n_actions: int) -> None:
+        self.n_actions = int(n_actions)
+        self.ids = np.zeros(capacity * n_actions, dtype=np.int64)
+        self.actions = np.zeros(capacity * n_actions, dtype=np.int64)
+        self.values = np.zeros(capacity * n_actions, dtype=np.float64)
+        self.pos = -np.ones((capacity, n_actions), dtype=np.int64)
+        self.count = np.zeros(1, dtype=np.int64)
+
+    @property
+    def capacity(self) -> int:
+        """The number of function ids traces can be held for."""
+        return self.pos.shape[0]
+
+    def ensure_capacity(self, capacity: int) -> None:
+        """Grow (keeping live entries) so that ids up to ``capacity - 1`` fit."""
+        if capacity <= self.capacity:
+            return
+        n = int(self.count[0])
+        new_size = capacity * self.n_actions
+        for name in ("ids", "actions", "values"):
+            old = getattr(self, name)
+            new = np.zeros(new_size, dtype=old.dtype)
+            new[:n] = old[:n]
+            setattr(self, name, new)
+        pos = -np.ones((capacity, self.n_actions), dtype=np.int64)
+        pos[: self.pos.shape[0]] = self.pos
+        self.pos = pos
+
+    def clear(self) -> None:
+        """Zero every trace (episode start)."""
+        clear_traces(self.ids, self.actions, self.pos, self.count)
+
+    def as_dense(self) -> np.ndarray:
+        """The traces as a dense ``(capacity, n_actions)`` array (for tests and inspection)."""
+        out = np.zeros((self.capacity, self.n_actions))
+        n = int(self.count[0])
+        out[self.ids[:n], self.actions[:n]] = self.values[:n]
+        return out
+
+
+@njit(cache=True)
+def clear_traces(tr_ids, tr_actions, pos, count):  # pragma: no cover - compiled
+    """Drop every trace entry."""
+    for p in range(count[0]):
+        pos[tr_ids[p], tr_actions[p]] = -1
+    count[0] = 0
+
+
+@njit(cache=True)
+def q_values(weights, idx, val, n, q):  # pragma: no cover - compiled
+    """``q[a] = sum_j weights[idx[j], a] * val[j]``: the linear Q of every action (SPEC section 5)."""
+    for a in range(weights.shape[1]):
+        total = 0.0
+        for j in range(n):
+            total += weights[idx[j], a] * val[j]
+        q[a] = total
+
+
+@njit(cache=True)
+def greedy_random_ties(q, u) -> int:  # pragma: no cover - compiled
+    """The ``floor(u * n_ties)``-th maximiser of ``q``: greedy with ties broken by the uniform ``u``."""
+    best = q[0]
+    n_ties = 0
+    for a in range(q.shape[0]):
+        if q[a] > best:
+            best = q[a]
+            n_ties = 1
+        elif q[a] == best:
+            n_ties += 1
+    pick = min(int(u * n_ties), n_ties - 1)
+    for a in range(q.shape[0]):
+        if q[a] == best:
+            if pick == 0:
+                return a
+            pick -= 1
+    return 0
+
+
+@njit(cache=True)
+def select_action(weights, idx, val, n, epsilon, u_explore, u_pick, q) -> int:  # pragma: no cover - compiled
+    """Epsilon-greedy action with random tie-breaking, from two uniforms of the algorithm's seeded RNG."""
+    q_values(weights, idx, val, n, q)
+    n_actions = q.shape[0]
+    if u_explore < epsilon:
+        return min(int(u_pick * n_actions), n_actions - 1)
+    return greedy_random_ties(q, u_pick)
+
+
+@njit(cache=True)
+def sarsa_step(
+    weights, shrink, tr_ids, tr_actions, tr_values, pos, count, params, alpha,
+    idx0, val0, n0, a0, reward, idx1, val1, n1, a1, bootstrap, end_episode,
+):  # pragma: no cover - compiled  # fmt: skip
+    """One Sarsa(lambda) update for the transition ``(s, a0, reward, s', a1)``; return the TD error delta.
+
+    ``delta = r + gamma Q(s', a1) - Q(s, a0)`` (``r - Q(s, a0)`` when not ``bootstrap``, i.e. on termination);
+    traces ``e <- gamma lambda e + phi(s)`` on ``a0`` (accumulating) or ``e = phi(s)`` (replacing); with alpha
+    bounds (Dabney & Barto 2012) ``c = (gamma phi(s', a1) - phi(s, a0)) . (e / shrink)`` and
+    ``alpha <- min(alpha, 1 / |c|)`` when ``c < 0``; then ``w <- w + (alpha / shrink) delta e``. Traces decay
+    by ``gamma lambda`` after the update and are cleared when ``end_episode``. ``alpha`` is a 1-element array
+    updated in place.
+    """
+    gamma = params[P_GAMMA]
+    decay = gamma * params[P_LAMBDA]
+    threshold = params[P_TRACE_THRESHOLD]
+    q_sa = 0.0
+    for j in range(n0):
+        q_sa += weights[idx0[j], a0] * val0[j]
+    q_next = 0.0
+    if bootstrap:
+        for j in range(n1):
+            q_next += weights[idx1[j], a1] * val1[j]
+    delta = reward + gamma * q_next - q_sa
+    # e <- gamma lambda e (done at the end of the previous step) + phi(s) on a0
+    for j in range(n0):
+        i = idx0[j]
+        p = pos[i, a0]
+        if p < 0:
+            p = count[0]
+            count[0] += 1
+            pos[i, a0] = p
+            tr_ids[p] = i
+            tr_actions[p] = a0
+            tr_values[p] = val0[j]
+        elif params[P_REPLACING] != 0.0:
+            tr_values[p] = val0[j]
+        else:
+            tr_values[p] += val0[j]
+    if params[P_ALPHA_BOUNDS] != 0.0:
+        c = 0.0
+        if bootstrap:
+            for j in range(n1):
+                p = pos[idx1[j], a1]
+                if p >= 0:
+                    c += gamma * val1[j] * tr_values[p] / shrink[idx1[j]]
+        for j in range(n0):
+            p = pos[idx0[j], a0]
+            c -= val0[j] * tr_values[p] / shrink[idx0[j]]
+        if c < 0.0 and -1.0 / c < alpha[0]:
+            alpha[0] = -1.0 / c
+    step = alpha[0] * delta
+    p = 0
+    while p < count[0]:
+        i = tr_ids[p]
+        weights[i, tr_actions[p]] += step / shrink[i] * tr_values[p]
+        tr_values[p] *= decay
+        if abs(tr_values[p]) < threshold:
+            last = count[0] - 1
+            pos[i, tr_actions[p]] = -1
+            if p != last:
+                tr_ids[p] = tr_ids[last]
+                tr_actions[p] = tr_actions[last]
+                tr_values[p] = tr_values[last]
+                pos[tr_ids[p], tr_actions[p]] = p
+            count[0] = last
+        else:
+            p += 1
+    if end_episode:
+        clear_traces(tr_ids, tr_actions, pos, count)
+    return delta
