@@ -201,7 +201,7 @@ def wavelet_tensor_basis(n_dims: int, family: Family, scale: int) -> TensorBasis
 
 
 def tile_coding_basis(n_dims: int, tile_family: Family, n_tiles: int, n_tilings: int = 1) -> TensorBasis:
-    """Tile coding: ``n_tilings`` grids of ``n_tiles`` per dimension, tiling ``t`` offset by ``t / (n_tilings n_tiles)``.
+    """Tile coding: ``n_tilings`` grids of ``n_tiles`` per dimension, grid ``t`` offset by ``t / (n_tilings n_tiles)``.
 
     One tiling (the default) is the disjoint tile coding of section 3.5.1; it equals the order-0 B-spline
     (Haar) basis at resolution ``n_tiles``.
@@ -216,7 +216,7 @@ def tile_coding_basis(n_dims: int, tile_family: Family, n_tiles: int, n_tilings:
 def multiresolution_basis(
     n_dims: int, father: Family, mother: Family, scale: int, max_scale: int
 ) -> TensorBasis:
-    """Father tiles at ``scale`` plus every cross tile with a mother factor at scales ``scale..max_scale`` (section 3.3.1).
+    """Father tiles at ``scale`` plus the cross tiles with mother factors at scales ``scale..max_scale`` (section 3.3.1).
 
     At each level ``l`` the cross tiles are the products with factor ``G_d`` in {father, mother} at level ``l``
     and at least one mother factor; there are ``2^D - 1`` such blocks per level.
