@@ -216,7 +216,7 @@ def tile_coding_basis(n_dims: int, tile_family: Family, n_tiles: int, n_tilings:
 def multiresolution_basis(
     n_dims: int, father: Family, mother: Family, scale: int, max_scale: int
 ) -> TensorBasis:
-    """Father tiles at ``scale`` plus the cross tiles with mother factors at scales ``scale..max_scale`` (section 3.3.1).
+    """Father tiles at ``scale`` plus cross tiles with mother factors at scales ``scale..max_scale`` (section 3.3.1).
 
     At each level ``l`` the cross tiles are the products with factor ``G_d`` in {father, mother} at level ``l``
     and at least one mother factor; there are ``2^D - 1`` such blocks per level.
