@@ -5,6 +5,7 @@ from __future__ import annotations
 import doctest
 import math
 import pickle
+from collections.abc import Callable
 from fractions import Fraction
 
 import numpy as np
@@ -33,7 +34,7 @@ ORDERS = range(5)
 GL_X, GL_W = np.polynomial.legendre.leggauss(10)
 
 
-def gauss_integral(f, edges: np.ndarray) -> float:
+def gauss_integral(f: Callable[[np.ndarray], np.ndarray], edges: np.ndarray) -> float:
     """Composite 10-point Gauss-Legendre integral of ``f`` over consecutive ``edges`` (exact to degree 19)."""
     lo, hi = edges[:-1], edges[1:]
     half = 0.5 * (hi - lo)

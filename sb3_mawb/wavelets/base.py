@@ -149,9 +149,7 @@ class Family(abc.ABC):
     def _check_resolution(self, resolution: int) -> int:
         """Validate a resolution (a positive integer) and return it as an int."""
         if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or resolution < 1:
-            raise ValueError(
-                f"resolution must be a positive integer (base_resolution * 2**scale), got {resolution!r}"
-            )
+            raise ValueError(f"resolution must be a positive integer (base_resolution * 2**scale), got {resolution!r}")
         return int(resolution)
 
     def normaliser(self, resolution: int) -> float:

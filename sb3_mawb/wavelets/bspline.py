@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from fractions import Fraction
 
 import numpy as np
@@ -116,9 +117,7 @@ def chui_wang_coefficients(order: int) -> np.ndarray:
     m = order + 1
     coefficients = []
     for j in range(3 * m - 1):
-        q = sum(
-            math.comb(m, l) * cardinal_bspline_exact(2 * m - 1, Fraction(j - l + 1)) for l in range(m + 1)
-        )
+        q = sum(math.comb(m, l) * cardinal_bspline_exact(2 * m - 1, Fraction(j - l + 1)) for l in range(m + 1))
         coefficients.append(float(Fraction((-1) ** j, 2 ** (m - 1)) * q))
     return np.array(coefficients)
 
@@ -163,11 +162,7 @@ def _bspline_mother_array(order: int, x: np.ndarray) -> np.ndarray:
 
 def _check_order(order: int, name: str) -> int:
     """Validate a B-spline order (an integer in 0..4)."""
-    if (
-        isinstance(order, bool)
-        or not isinstance(order, (int, np.integer))
-        or not 0 <= order <= MAX_BSPLINE_ORDER
-    ):
+    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not 0 <= order <= MAX_BSPLINE_ORDER:
         raise ValueError(
             f"{name} order must be an integer in 0..{MAX_BSPLINE_ORDER}, got {order!r}; "
             f"pass e.g. order=2 (the thesis' exemplar quadratic B-spline)"
@@ -175,7 +170,7 @@ def _check_order(order: int, name: str) -> int:
     return int(order)
 
 
-def _piecewise_l2_norm(f, a: float, b: float, knot_spacing: float) -> float:
+def _piecewise_l2_norm(f: Callable[[np.ndarray], np.ndarray], a: float, b: float, knot_spacing: float) -> float:
     """L2 norm on ``[a, b]`` of a piecewise polynomial of degree <= 7 with knots on a regular grid (exact)."""
     edges = np.arange(a, b + 0.5 * knot_spacing, knot_spacing)
     half = 0.5 * knot_spacing

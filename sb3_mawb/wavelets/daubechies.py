@@ -64,11 +64,7 @@ class DaubechiesFamily(Family):
         :param variant: ``"full"``, ``"tailless"`` or ``"toroidal"``.
         :param tail_energy: energy fraction for ``"tailless"``, strictly between 0 and 1 (ignored otherwise).
         """
-        if (
-            isinstance(order, bool)
-            or not isinstance(order, (int, np.integer))
-            or order not in DAUBECHIES_ORDERS
-        ):
+        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order not in DAUBECHIES_ORDERS:
             raise ValueError(
                 f"Daubechies order N (vanishing moments, 2N taps) must be one of {DAUBECHIES_ORDERS}, got "
                 f"{order!r}; use 2, 3, 4 for the thesis' D4, D6, D8"
@@ -85,12 +81,8 @@ class DaubechiesFamily(Family):
         values = np.asarray(wavefun[self._wavefun_index], dtype=np.float64)
         x = np.asarray(wavefun[-1], dtype=np.float64)
         width = 2 * self.order - 1
-        if not (
-            math.isclose(x[0], 0.0) and math.isclose(x[-1], width) and len(x) == width * 2**TABLE_LEVEL + 1
-        ):
-            raise RuntimeError(
-                f"unexpected PyWavelets grid for db{self.order}: [{x[0]}, {x[-1]}], {len(x)} points"
-            )
+        if not (math.isclose(x[0], 0.0) and math.isclose(x[-1], width) and len(x) == width * 2**TABLE_LEVEL + 1):
+            raise RuntimeError(f"unexpected PyWavelets grid for db{self.order}: [{x[0]}, {x[-1]}], {len(x)} points")
         values[0] = values[-1] = 0.0  # compact support: f vanishes at both ends
         self._energy = piecewise_linear_energy(values, 0.0, float(width))
         self._energy_grid = np.linspace(0.0, float(width), len(values))
