@@ -72,6 +72,4 @@ class Basis(ABC):
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`get_state` returned."""
         if state:
-            raise ValueError(
-                f"{type(self).__name__} is fixed and takes no saved state, got keys {sorted(state)}."
-            )
+            raise ValueError(f"{type(self).__name__} is fixed and takes no saved state, got keys {sorted(state)}.")

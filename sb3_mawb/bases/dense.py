@@ -12,9 +12,7 @@ from sb3_mawb.bases.base import Basis
 
 def _grid(n_dims: int, n_per_dim: int) -> np.ndarray:
     """All integer vectors in ``{0..n_per_dim-1}^D``, shape ``(n_per_dim^D, D)``, the last dimension fastest."""
-    return np.asarray(list(itertools.product(range(n_per_dim), repeat=n_dims)), dtype=np.float64).reshape(
-        -1, n_dims
-    )
+    return np.asarray(list(itertools.product(range(n_per_dim), repeat=n_dims)), dtype=np.float64).reshape(-1, n_dims)
 
 
 class DenseBasis(Basis):

@@ -59,9 +59,7 @@ def make_fixed_basis(
         return RBFBasis(n_dims, n_centres, rbf_width)
     if name == "tiles":
         if n_tiles < 1 or n_tilings < 1:
-            raise ValueError(
-                f"Tile coding needs n_tiles >= 1 and n_tilings >= 1, got {n_tiles} and {n_tilings}."
-            )
+            raise ValueError(f"Tile coding needs n_tiles >= 1 and n_tilings >= 1, got {n_tiles} and {n_tilings}.")
         return tile_coding_basis(n_dims, get_family("bspline", 0), n_tiles, n_tilings)
     if name not in FAMILY_NAMES:
         raise ValueError(

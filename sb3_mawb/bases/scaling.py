@@ -51,9 +51,7 @@ class ObservationScaler:
                         )
         else:
             if len(observation_bounds) != 2:
-                raise ValueError(
-                    f"observation_bounds must be a (low, high) pair, got {observation_bounds!r}."
-                )
+                raise ValueError(f"observation_bounds must be a (low, high) pair, got {observation_bounds!r}.")
             low = np.broadcast_to(np.asarray(observation_bounds[0], dtype=np.float64), (n_dims,)).copy()
             high = np.broadcast_to(np.asarray(observation_bounds[1], dtype=np.float64), (n_dims,)).copy()
             if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):

@@ -33,6 +33,11 @@ class Factor:
             lo = math.floor(resolution * shift - b) + 1
             hi = math.ceil(resolution * (1.0 + shift) - a) - 1
             ks = tuple(range(lo, hi + 1))
+        if not ks:
+            raise ValueError(
+                f"{family.name} (variant {family.variant!r}) keeps no translation at resolution {resolution}; "
+                "use a finer scale (e.g. scale=1 or more for tailless Daubechies) or another variant."
+            )
         return Factor(family, int(resolution), float(shift), ks)
 
 
@@ -213,9 +218,7 @@ def tile_coding_basis(n_dims: int, tile_family: Family, n_tiles: int, n_tilings:
     return TensorBasis(n_dims, blocks)
 
 
-def multiresolution_basis(
-    n_dims: int, father: Family, mother: Family, scale: int, max_scale: int
-) -> TensorBasis:
+def multiresolution_basis(n_dims: int, father: Family, mother: Family, scale: int, max_scale: int) -> TensorBasis:
     """Father tiles at ``scale`` plus cross tiles with mother factors at scales ``scale..max_scale`` (section 3.3.1).
 
     At each level ``l`` the cross tiles are the products with factor ``G_d`` in {father, mother} at level ``l``

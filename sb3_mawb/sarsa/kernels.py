@@ -51,6 +51,10 @@ class TraceStore:
         """Zero every trace (episode start)."""
         clear_traces(self.ids, self.actions, self.pos, self.count)
 
+    def drop_function(self, function_id: int) -> None:
+        """Remove every trace of one function (a split removed it from the basis, SPEC section 7)."""
+        drop_traces_of(self.ids, self.actions, self.values, self.pos, self.count, function_id)
+
     def as_dense(self) -> np.ndarray:
         """The traces as a dense ``(capacity, n_actions)`` array (for tests and inspection)."""
         out = np.zeros((self.capacity, self.n_actions))
@@ -65,6 +69,23 @@ def clear_traces(tr_ids, tr_actions, pos, count):  # pragma: no cover - compiled
     for p in range(count[0]):
         pos[tr_ids[p], tr_actions[p]] = -1
     count[0] = 0
+
+
+@njit(cache=True)
+def drop_traces_of(tr_ids, tr_actions, tr_values, pos, count, function_id):  # pragma: no cover - compiled
+    """Remove the entries of ``function_id`` (every action), keeping the list compact."""
+    for a in range(pos.shape[1]):
+        p = pos[function_id, a]
+        if p < 0:
+            continue
+        last = count[0] - 1
+        pos[function_id, a] = -1
+        if p != last:
+            tr_ids[p] = tr_ids[last]
+            tr_actions[p] = tr_actions[last]
+            tr_values[p] = tr_values[last]
+            pos[tr_ids[p], tr_actions[p]] = p
+        count[0] = last
 
 
 @njit(cache=True)

@@ -97,9 +97,7 @@ class BasisExtractor(BaseFeaturesExtractor):
         self.basis.set_state(basis_state)
         weights = state["weights"].numpy().astype(np.float64)
         if weights.shape[1] != self.n_actions:
-            raise ValueError(
-                f"Saved weights are for {weights.shape[1]} actions, this policy has {self.n_actions}."
-            )
+            raise ValueError(f"Saved weights are for {weights.shape[1]} actions, this policy has {self.n_actions}.")
         self.weights = weights.copy()
         self._idx = np.empty(self.basis.max_active, dtype=np.int64)
         self._val = np.empty(self.basis.max_active, dtype=np.float64)
@@ -145,9 +143,7 @@ class WaveletPolicy(BasePolicy):
         )
         self.epsilon = float(epsilon)
         self.rng = np.random.default_rng()
-        self.features_extractor = features_extractor_class(
-            observation_space, n_actions=int(action_space.n), **kwargs
-        )
+        self.features_extractor = features_extractor_class(observation_space, n_actions=int(action_space.n), **kwargs)
 
     @property
     def n_basis(self) -> int:
@@ -200,9 +196,7 @@ class WaveletPolicy(BasePolicy):
             raise TypeError("WaveletPolicy takes Box observations, not dicts; flatten them first.")
         obs = np.asarray(observation)
         vectorized = is_vectorized_observation(obs, self.observation_space)
-        actions = self._actions(
-            self.q_values(obs.reshape((-1, *self.observation_space.shape))), deterministic
-        )
+        actions = self._actions(self.q_values(obs.reshape((-1, *self.observation_space.shape))), deterministic)
         if not vectorized:
             return actions.squeeze(axis=0), state
         return actions, state

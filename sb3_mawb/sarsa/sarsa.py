@@ -35,16 +35,17 @@ UNIFORM_BLOCK = 4096
 
 
 class _StepState:
-    """The per-step working memory: the current and next state's active functions, and random numbers."""
+    """The per-step working memory: the current (0) and next (1) state's scaled values and active functions."""
 
     def __init__(self, max_active: int, n_actions: int, n_dims: int, rng: np.random.Generator) -> None:
+        self.s0 = np.empty(n_dims, dtype=np.float64)
+        self.s1 = np.empty(n_dims, dtype=np.float64)
         self.idx0 = np.empty(max_active, dtype=np.int64)
         self.val0 = np.empty(max_active, dtype=np.float64)
         self.idx1 = np.empty(max_active, dtype=np.int64)
         self.val1 = np.empty(max_active, dtype=np.float64)
         self.n0 = 0
         self.action = 0
-        self.s = np.empty(n_dims, dtype=np.float64)
         self.q = np.empty(n_actions, dtype=np.float64)
         self.rng = rng
         self.uniforms = rng.random(UNIFORM_BLOCK)
@@ -52,9 +53,18 @@ class _StepState:
 
     def swap(self, n1: int) -> None:
         """Make the next state the current one."""
+        self.s0, self.s1 = self.s1, self.s0
         self.idx0, self.idx1 = self.idx1, self.idx0
         self.val0, self.val1 = self.val1, self.val0
         self.n0 = n1
+
+    def grow(self, max_active: int) -> None:
+        """Enlarge the active-function buffers (an adaptive basis can have more functions active at a state)."""
+        for name in ("idx0", "val0", "idx1", "val1"):
+            old = getattr(self, name)
+            new = np.empty(max_active, dtype=old.dtype)
+            new[: len(old)] = old
+            setattr(self, name, new)
 
     def two_uniforms(self) -> tuple[float, float]:
         """Two uniforms in [0, 1) from the seeded RNG."""
@@ -202,15 +212,15 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         self._alpha[0] = self.alpha
         self.policy.epsilon = self.exploration_rate
 
-    def _features(self, obs: np.ndarray, idx: np.ndarray, val: np.ndarray) -> int:
-        """Scale one raw observation and write its active functions; reject NaN/inf before anything changes."""
+    def _features(self, obs: np.ndarray, s: np.ndarray, idx: np.ndarray, val: np.ndarray) -> int:
+        """Scale one raw observation into ``s`` and write its active functions; reject NaN/inf before anything
+        changes (SPEC section 1)."""
         ext = self.extractor
-        step = self._step
-        clipped = scale_into(obs, ext.scaler.low, ext.scaler.inv_range, step.s)
+        clipped = scale_into(obs, ext.scaler.low, ext.scaler.inv_range, s)
         if clipped < 0:
             ext.scaler.check(obs, f"at step {self.num_timesteps}")  # raises, naming the value and dimension
         self.clipped_obs += clipped
-        return ext.basis.active_into(step.s, idx, val)
+        return ext.basis.active_into(s, idx, val)
 
     def _select(self, idx: np.ndarray, val: np.ndarray, n: int) -> int:
         u_explore, u_pick = self._step.two_uniforms()
@@ -218,7 +228,9 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
             self.extractor.weights, idx, val, n, self.exploration_rate, u_explore, u_pick, self._step.q
         )
 
-    def _update(self, reward: float, n1: int, a1: int, bootstrap: bool, end_episode: bool) -> float:
+    def _update(self, reward: float, n1: int, a1: int, bootstrap: bool, end_episode: bool) -> int:
+        """The Sarsa(lambda) update of the current transition, then adaptation; return the (refreshed) count of
+        functions active at s'."""
         ext = self.extractor
         st = self._step
         tr = self._traces
@@ -229,7 +241,19 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         )  # fmt: skip
         self._td_abs_sum += abs(delta)
         self._td_count += 1
-        return delta
+        basis = ext.basis
+        if basis.adaptive and basis.adapting:
+            # chapters 5-7: the measures read this step's TD error at s; the basis may grow (weights reallocated)
+            version = basis.version
+            ext.weights = basis.adapt(st.s0, st.idx0, st.val0, st.n0, delta, ext.weights, tr)
+            if basis.version != version:
+                if basis.max_active > len(st.idx0):
+                    st.grow(basis.max_active)
+                if bootstrap and not end_episode:
+                    # s' was evaluated before the change; Q(s', .) is unchanged by a split or a zero-weight
+                    # conjunction, so a1 stands, but its active set must name the current functions
+                    n1 = basis.active_into(st.s1, st.idx1, st.val1)
+        return n1
 
     def learn(
         self: SelfAdaptiveLinearSarsa,
@@ -260,7 +284,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         st = self._step
         constant = self.step_size == "constant"
         # The run starts a new episode: traces are zero, the first action comes from the policy.
-        st.n0 = self._features(self._last_obs[0], st.idx0, st.val0)
+        st.n0 = self._features(self._last_obs[0], st.s0, st.idx0, st.val0)
         st.action = self._select(st.idx0, st.val0, st.n0)
         actions = np.zeros(1, dtype=np.int64)
         while self.num_timesteps < total_timesteps:
@@ -278,20 +302,20 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
             if dones[0]:
                 info = infos[0]
                 if info.get("TimeLimit.truncated", False) and "terminal_observation" in info:
-                    n1 = self._features(np.asarray(info["terminal_observation"]), st.idx1, st.val1)
+                    n1 = self._features(np.asarray(info["terminal_observation"]), st.s1, st.idx1, st.val1)
                     a1 = self._select(st.idx1, st.val1, n1)
                     self._update(reward, n1, a1, True, True)
                 else:
                     self._update(reward, 0, 0, False, True)
                 self._episode_num += 1
-                st.n0 = self._features(new_obs[0], st.idx0, st.val0)
+                st.n0 = self._features(new_obs[0], st.s0, st.idx0, st.val0)
                 st.action = self._select(st.idx0, st.val0, st.n0)
                 if log_interval is not None and self._episode_num % log_interval == 0:
                     self.dump_logs()
             else:
-                n1 = self._features(new_obs[0], st.idx1, st.val1)
+                n1 = self._features(new_obs[0], st.s1, st.idx1, st.val1)
                 a1 = self._select(st.idx1, st.val1, n1)
-                self._update(reward, n1, a1, True, False)
+                n1 = self._update(reward, n1, a1, True, False)
                 st.swap(n1)
                 st.action = a1
             self._last_obs = new_obs
@@ -317,6 +341,11 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         if self._td_count:
             self.logger.record("train/td_error", self._td_abs_sum / self._td_count)
         self.logger.record("train/clipped_obs", self.clipped_obs)
+        basis = self.extractor.basis
+        if basis.adaptive:
+            self.logger.record("train/n_candidates", basis.n_candidates)
+            self.logger.record("train/splits", basis.n_splits)
+            self.logger.record("train/conjunctions", basis.n_conjunctions)
         self._td_abs_sum = 0.0
         self._td_count = 0
         self.logger.dump(step=self.num_timesteps)
