@@ -268,6 +268,8 @@ def test_room_start_square_and_validation() -> None:
         DiscontinuousRoomEnv(gap_low=8.0, gap_high=7.0)
     with pytest.raises(ValueError, match="same side"):
         DiscontinuousRoomEnv(goal=(2.0, 1.0))
+    with pytest.raises(ValueError, match="reaches the wall"):
+        DiscontinuousRoomEnv(start=(4.7, 1.0))
 
 
 def test_room_random_and_scripted_policies() -> None:
@@ -435,6 +437,11 @@ def test_pinball_render_draws_map_ball_and_target() -> None:
     assert pixel(env.map.target_position) == env.COLOURS["target"]
     assert pixel(env.map.obstacles[0].mean(axis=0)) == env.COLOURS["obstacle"]
     assert pixel(np.array([0.5, 0.9])) == env.COLOURS["background"]
+    x, y = np.meshgrid((np.arange(400) + 0.5) / 400, 1 - (np.arange(400) + 0.5) / 400)
+    ball = (x - env.state[0]) ** 2 + (y - env.state[1]) ** 2 <= env.ball_radius**2
+    assert np.all(image[ball] == env.COLOURS["ball"]) and not np.any(
+        np.all(image[~ball] == env.COLOURS["ball"], axis=1)
+    )
 
 
 def test_pinball_maps_load_and_bad_maps_are_rejected(tmp_path) -> None:

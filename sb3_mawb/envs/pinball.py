@@ -325,8 +325,16 @@ class PinballEnv(gym.Env):
 
     def _draw_disc(self, image: np.ndarray, centre: np.ndarray, radius: float, colour: tuple) -> None:
         """Paint the pixels whose centres lie within ``radius`` of ``centre`` (map coordinates)."""
-        px, py = self._pixel_centres()
-        image[(px - centre[0]) ** 2 + (py - centre[1]) ** 2 <= radius**2] = colour
+        size = self.SCREEN_DIM
+        # Pixel (row i, column j) has its centre at x = (j + 0.5) / size, y = 1 - (i + 0.5) / size.
+        col0 = max(math.floor((centre[0] - radius) * size - 0.5), 0)
+        col1 = min(math.floor((centre[0] + radius) * size) + 1, size)
+        row0 = max(math.floor((1 - centre[1] - radius) * size - 0.5), 0)
+        row1 = min(math.floor((1 - centre[1] + radius) * size) + 1, size)
+        x = (np.arange(col0, col1) + 0.5) / size
+        y = 1 - (np.arange(row0, row1) + 0.5) / size
+        inside = (x[None, :] - centre[0]) ** 2 + (y[:, None] - centre[1]) ** 2 <= radius**2
+        image[row0:row1, col0:col1][inside] = colour
 
     def _draw_background(self) -> np.ndarray:
         """The map without the ball: obstacles filled by the even-odd rule, a one-pixel border, the target."""

@@ -70,7 +70,8 @@ class DiscontinuousRoomEnv(gym.Env):
     - Inner wall: if the straight segment ``pq`` touches either wall segment
       (``(wall_x, 0)-(wall_x, gap_low)`` or ``(wall_x, gap_high)-(wall_x, height)``; segment-intersection
       test, touching counts), the move is blocked and **the agent stays where it was** (``q = p``).
-      Hence the wall can only be crossed through the open gap.
+      Hence the wall can only be crossed through the open gap. ``info["blocked"]`` says whether the move
+      was blocked.
 
     ## Reward
 
@@ -172,6 +173,11 @@ class DiscontinuousRoomEnv(gym.Env):
             raise ValueError(
                 f"start={tuple(start_arr)} and goal={tuple(goal_arr)} are on the same side of wall_x={wall_x}; "
                 "put them in different rooms."
+            )
+        if abs(start_arr[0] - wall_x) <= start_noise:
+            raise ValueError(
+                f"the start square (start={tuple(start_arr)} +- start_noise={start_noise}) reaches the wall at "
+                f"wall_x={wall_x}; move start away from the wall or lower start_noise."
             )
         self.render_mode = render_mode
         self.width, self.height, self.wall_x = float(width), float(height), float(wall_x)
