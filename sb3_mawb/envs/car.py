@@ -267,7 +267,8 @@ class NLaneCarEnv(gym.Env):
 
     ## Starting State
     Each lane's speed is uniform in ``traffic_speed_range``; car k of a lane is at ``-RECYCLE_BEHIND`` plus
-    k + 1 gaps; the agent is in a uniformly chosen road lane.
+    k + 1 gaps; the agent is in a uniformly chosen road lane (a car may start alongside it, as if just
+    overtaken or about to be hit).
 
     ## Episode End
     Never terminates (collisions do not end the episode); truncated after 1000 steps by the registration's
@@ -301,9 +302,7 @@ class NLaneCarEnv(gym.Env):
                 "render_mode='rgb_array' for pictures."
             )
         self.render_mode = render_mode
-        self.domain = CarDomain(
-            n_lanes, agent_speed, traffic_speed_range, traffic_density, min_gap, sensor_range
-        )
+        self.domain = CarDomain(n_lanes, agent_speed, traffic_speed_range, traffic_density, min_gap, sensor_range)
         self.n_lanes = self.domain.n_lanes
         self.observation_space = self.domain.observation_space()
         self.action_space = spaces.Discrete(3)
@@ -327,9 +326,7 @@ class NLaneCarEnv(gym.Env):
         self._lane_position = int(lane_position)
         return self.domain.observe(self._rel, self._lane_position)
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict]:
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         """Draw lane speeds, traffic and the start lane from ``self.np_random`` (see Starting State)."""
         super().reset(seed=seed)
         self._rel, self._lane_speeds, self._lane_position = self.domain.sample_initial(self.np_random)

@@ -151,9 +151,7 @@ class NLaneCarHighwayEnv(HighwayEnv):
         sensor_range: float = 150.0,
         render_mode: str | None = None,
     ) -> None:
-        self.domain = CarDomain(
-            n_lanes, agent_speed, traffic_speed_range, traffic_density, min_gap, sensor_range
-        )
+        self.domain = CarDomain(n_lanes, agent_speed, traffic_speed_range, traffic_density, min_gap, sensor_range)
         self.n_lanes = self.domain.n_lanes
         self._traffic: list[list[_LaneKeepingVehicle | None]] = []
         self._collided = False
@@ -190,9 +188,7 @@ class NLaneCarHighwayEnv(HighwayEnv):
             network.add_lane(
                 "0",
                 "1",
-                StraightLane(
-                    [0.0, y], [ROAD_LENGTH, y], line_types=(left, right), speed_limit=self.domain.agent_speed
-                ),
+                StraightLane([0.0, y], [ROAD_LENGTH, y], line_types=(left, right), speed_limit=self.domain.agent_speed),
             )
         self.road = _LaneKeepingRoad(network=network, np_random=self.np_random, record_history=False)
 
@@ -205,8 +201,6 @@ class NLaneCarHighwayEnv(HighwayEnv):
         """highway-env's sub-steps, then the domain's collision test and recycling on relative positions."""
         rel_old = self.relative_positions()
         super()._simulate(action)
-        if action is None:
-            return
         ego_x = self.vehicle.position[0]
         rel, moved, self._collided = self.domain.advance(
             rel_old, self.relative_positions(), self.lane_position, self.np_random
