@@ -1,0 +1,327 @@
+"""Tests of the fixed bases: sparse evaluation against independent dense formulas, counts, partition of unity."""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sb3_mawb.bases import FourierBasis, PolynomialBasis, RBFBasis, make_fixed_basis
+from sb3_mawb.wavelets import Family, get_family
+
+SETTINGS = settings(max_examples=25, deadline=None, derandomize=True)  # fixed seed: reproducible
+
+
+def unit_states(n_dims: int) -> st.SearchStrategy[np.ndarray]:
+    """States in ``[0, 1]^D`` (endpoints included) as float64 arrays."""
+    return st.lists(st.floats(0.0, 1.0), min_size=n_dims, max_size=n_dims).map(np.array)
+
+
+def atoms(family: Family, resolution: int, x: float, translations: np.ndarray) -> np.ndarray:
+    """``family.atom(x, resolution, k)`` for every k, through the public wavelets API."""
+    return np.array([float(family.atom(x, resolution, int(k))) for k in translations])
+
+
+def block_values(s: np.ndarray, factors: list[tuple[Family, int]]) -> np.ndarray:
+    """Every tile of one tensor block at ``s``, the last dimension fastest: ``prod_d c_d f_d(r_d s_d - k_d)``."""
+    per_dim = [atoms(fam, r, float(x), fam.translations(r)) for (fam, r), x in zip(factors, s, strict=True)]
+    return functools.reduce(np.multiply.outer, per_dim).ravel()
+
+
+def sparse_as_dense(basis, s: np.ndarray) -> np.ndarray:
+    """``basis.active(s)`` scattered into a dense vector; checks the ids are unique."""
+    idx, val = basis.active(s)
+    assert len(idx) <= basis.max_active
+    assert len(np.unique(idx)) == len(idx), "a tile was reported twice"
+    out = np.zeros(basis.n_basis)
+    out[idx] = val
+    return out
+
+
+def assert_sparse_equals_dense(basis, s: np.ndarray, reference: np.ndarray, atol: float = 1e-12) -> None:
+    assert reference.shape == (basis.n_basis,)
+    np.testing.assert_allclose(sparse_as_dense(basis, s), reference, rtol=1e-12, atol=atol)
+
+
+# ---------------------------------------------------------------- wavelet tensor bases
+
+
+BSPLINE_CASES = [(n, j, d) for n in range(5) for j in range(3) for d in (1, 2, 3)]
+
+
+@pytest.mark.parametrize(("order", "scale", "n_dims"), BSPLINE_CASES)
+@SETTINGS
+@given(data=st.data())
+def test_bspline_sparse_equals_dense(order: int, scale: int, n_dims: int, data: st.DataObject) -> None:
+    basis = make_fixed_basis(n_dims, "bspline", order=order, scale=scale)
+    s = data.draw(unit_states(n_dims))
+    fam = get_family("bspline", order)
+    assert_sparse_equals_dense(basis, s, block_values(s, [(fam, 2**scale)] * n_dims))
+
+
+@pytest.mark.parametrize(("order", "scale", "n_dims"), BSPLINE_CASES)
+def test_bspline_counts_and_active(order: int, scale: int, n_dims: int) -> None:
+    """``(2^j + n)^D`` tiles (table 3.4); ``(n + 1)^D`` of them nonzero at a generic state (section 6.3)."""
+    basis = make_fixed_basis(n_dims, "bspline", order=order, scale=scale)
+    assert basis.n_basis == (2**scale + order) ** n_dims
+    np.testing.assert_array_equal(basis.shrink, np.ones(basis.n_basis))
+    rng = np.random.default_rng(order * 100 + scale * 10 + n_dims)
+    for s in rng.random((20, n_dims)):
+        idx, val = basis.active(s)
+        assert len(idx) == (order + 1) ** n_dims
+        assert np.all(val > 0.0)
+
+
+def test_table_3_4_counts() -> None:
+    """Functions per dimension of thesis table 3.4 (one-dimensional bases)."""
+    assert make_fixed_basis(1, "bspline", order=2, scale=1).n_basis == 4
+    assert make_fixed_basis(1, "bspline", order=2, scale=2).n_basis == 6
+    assert make_fixed_basis(1, "bspline", order=4, scale=2).n_basis == 8
+    assert make_fixed_basis(1, "d8", scale=1).n_basis == 8
+    assert make_fixed_basis(1, "d6", scale=1).n_basis == 6
+    assert make_fixed_basis(1, "d4", scale=2).n_basis == 6
+    for name, n in (("d4", 4), ("d6", 6), ("d8", 8)):
+        assert make_fixed_basis(1, name, variant="toroidal", scale=0).n_basis == n
+    # tailless, 90% energy rule (SPEC section 2: 1 and 3 for D8, not the thesis' 4 and 6)
+    assert make_fixed_basis(1, "d8", variant="tailless", scale=1).n_basis == 1
+    assert make_fixed_basis(1, "d8", variant="tailless", scale=2).n_basis == 3
+    # the same per-dimension counts raised to D
+    assert make_fixed_basis(3, "d6", scale=1).n_basis == 6**3
+    assert make_fixed_basis(2, "d6", variant="toroidal", scale=0).n_basis == 36
+    assert make_fixed_basis(2, "d8", variant="tailless", scale=2).n_basis == 9
+
+
+DAUBECHIES_CASES = (
+    [(n, "full", j, d) for n in (2, 3, 4) for j in (0, 1, 2) for d in (1, 2)]
+    + [(n, "tailless", j, d) for n in (2, 3, 4) for j in (1, 2) for d in (1, 2)]
+    + [(n, "toroidal", 0, d) for n in (2, 3, 4) for d in (1, 2, 3)]
+)
+
+
+@pytest.mark.parametrize(("order", "variant", "scale", "n_dims"), DAUBECHIES_CASES)
+@SETTINGS
+@given(data=st.data())
+def test_daubechies_sparse_equals_dense(order: int, variant: str, scale: int, n_dims: int, data: st.DataObject) -> None:
+    basis = make_fixed_basis(n_dims, "daubechies", order=order, variant=variant, scale=scale)
+    fam = get_family("daubechies", order, variant=variant)
+    r = fam.base_resolution * 2**scale
+    s = data.draw(unit_states(n_dims))
+    assert_sparse_equals_dense(basis, s, block_values(s, [(fam, r)] * n_dims))
+
+
+@pytest.mark.parametrize(("order", "variant", "scale", "n_dims"), DAUBECHIES_CASES)
+def test_daubechies_counts(order: int, variant: str, scale: int, n_dims: int) -> None:
+    """Full: ``2^j + 2N - 2`` per dimension; toroidal: ``2N``; tailless (90% rule): ``2^j - 1`` (SPEC 2)."""
+    basis = make_fixed_basis(n_dims, "daubechies", order=order, variant=variant, scale=scale)
+    per_dim = {"full": 2**scale + 2 * order - 2, "toroidal": 2 * order, "tailless": 2**scale - 1}[variant]
+    assert basis.n_basis == per_dim**n_dims
+
+
+def test_tailless_scale_zero_error_is_helpful() -> None:
+    """The 90% rule keeps no translate at scale 0: a ValueError that names the variant and a finer scale."""
+    with pytest.raises(ValueError, match="tailless.*no translation.*scale=1"):
+        make_fixed_basis(2, "d8", variant="tailless", scale=0)
+
+
+# ---------------------------------------------------------------- tile coding
+
+
+def tile_coding_reference(s: np.ndarray, n_tiles: int, n_tilings: int) -> np.ndarray:
+    """Tiling t is a grid of cells of width 1/n offset by ``t / (n_tilings n)``: it covers [0, 1] with n cells
+    (t = 0) or n + 1 cells (t > 0); the active cell of each tiling has value ``sqrt(n)^D`` (unit L2 norm)."""
+    n_dims = len(s)
+    out = []
+    for t in range(n_tilings):
+        cells = n_tiles if t == 0 else n_tiles + 1
+        block = np.zeros((cells,) * n_dims)
+        k = np.floor(n_tiles * (s + t / (n_tilings * n_tiles))).astype(int)
+        if np.all(k < cells):
+            block[tuple(k)] = math.sqrt(n_tiles) ** n_dims
+        out.append(block.ravel())
+    return np.concatenate(out)
+
+
+@pytest.mark.parametrize("n_tilings", [1, 3])
+@pytest.mark.parametrize("n_tiles", [1, 4, 6])
+@pytest.mark.parametrize("n_dims", [1, 2, 3])
+@SETTINGS
+@given(data=st.data())
+def test_tile_coding_sparse_equals_dense(n_tilings: int, n_tiles: int, n_dims: int, data: st.DataObject) -> None:
+    basis = make_fixed_basis(n_dims, "tiles", n_tiles=n_tiles, n_tilings=n_tilings)
+    assert basis.n_basis == n_tiles**n_dims + (n_tilings - 1) * (n_tiles + 1) ** n_dims
+    s = data.draw(unit_states(n_dims).filter(lambda x: np.all(x < 1.0)))
+    assert_sparse_equals_dense(basis, s, tile_coding_reference(s, n_tiles, n_tilings))
+    assert len(basis.active(s)[0]) == n_tilings  # exactly one tile per tiling below s = 1
+
+
+def test_single_tiling_is_order_zero_bspline() -> None:
+    """One disjoint tiling with n tiles equals the Haar basis at resolution n (section 3.5.1): scale 2, n = 4."""
+    tiles = make_fixed_basis(2, "tiles", n_tiles=4)
+    haar = make_fixed_basis(2, "haar", scale=2)
+    states = np.random.default_rng(3).random((50, 2))
+    np.testing.assert_array_equal(tiles.dense(states), haar.dense(states))
+
+
+# ---------------------------------------------------------------- multiresolution
+
+
+def multiresolution_reference(s: np.ndarray, order: int, scale: int, max_scale: int) -> np.ndarray:
+    """Father tiles at ``scale``, then per level l the blocks with at least one mother factor (section 3.3.1),
+    in the order of ``itertools.product((father, mother), repeat=D)``."""
+    father = get_family("bspline", order)
+    mother = get_family("bspline_mother", order)
+    n_dims = len(s)
+    parts = [block_values(s, [(father, 2**scale)] * n_dims)]
+    for level in range(scale, max_scale + 1):
+        for pattern in itertools.product((False, True), repeat=n_dims):
+            if any(pattern):
+                parts.append(block_values(s, [(mother if m else father, 2**level) for m in pattern]))
+    return np.concatenate(parts)
+
+
+MULTIRES_CASES = [(1, 0, 1, 1), (2, 1, 2, 2), (2, 0, 1, 3), (0, 1, 2, 2), (3, 1, 1, 2)]
+
+
+@pytest.mark.parametrize(("order", "scale", "max_scale", "n_dims"), MULTIRES_CASES)
+@SETTINGS
+@given(data=st.data())
+def test_multiresolution_sparse_equals_dense(
+    order: int, scale: int, max_scale: int, n_dims: int, data: st.DataObject
+) -> None:
+    basis = make_fixed_basis(n_dims, "bspline", order=order, scale=scale, multiresolution=True, max_scale=max_scale)
+    s = data.draw(unit_states(n_dims))
+    # the kernels read the mother wavelet from a table (exact for orders 0-1 off the jump, ~1e-6 for 2-4),
+    # the reference uses its closed form: the tolerance is 1e-6 of the largest tile value
+    reference = multiresolution_reference(s, order, scale, max_scale)
+    assert_sparse_equals_dense(basis, s, reference, atol=1e-6 * max(1.0, np.abs(reference).max()))
+
+
+def test_multiresolution_count() -> None:
+    """Order 2, scales 1..2, D = 2: 4^2 fathers; level 1: 2*4*6 + 6^2; level 2: 2*6*8 + 8^2 (mother: r + 2n)."""
+    basis = make_fixed_basis(2, "bspline", order=2, scale=1, multiresolution=True, max_scale=2)
+    assert basis.n_basis == 16 + (48 + 36) + (96 + 64) == 260
+
+
+# ---------------------------------------------------------------- Fourier, RBF, polynomial
+
+
+def coefficient_grid(n_dims: int, n_per_dim: int) -> np.ndarray:
+    return np.array(list(itertools.product(range(n_per_dim), repeat=n_dims)), dtype=float)
+
+
+@pytest.mark.parametrize(("n_dims", "order"), [(1, 0), (1, 5), (2, 3), (3, 2)])
+@SETTINGS
+@given(data=st.data())
+def test_fourier_sparse_equals_formula(n_dims: int, order: int, data: st.DataObject) -> None:
+    basis = make_fixed_basis(n_dims, "fourier", order=order)
+    assert isinstance(basis, FourierBasis)
+    s = data.draw(unit_states(n_dims))
+    c = coefficient_grid(n_dims, order + 1)
+    assert basis.n_basis == (order + 1) ** n_dims
+    expected = np.cos(np.pi * c @ s)
+    idx, val = basis.active(s)  # every function is reported, zero or not
+    np.testing.assert_array_equal(idx, np.arange(basis.n_basis))
+    np.testing.assert_allclose(val, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_fourier_shrink_is_coefficient_norm() -> None:
+    """Per-function step ``alpha / ||c||``, ``alpha`` for ``c = 0`` (SPEC section 4)."""
+    basis = make_fixed_basis(2, "fourier", order=2)
+    expected = np.array([1.0, 1.0, 2.0, 1.0, math.sqrt(2), math.sqrt(5), 2.0, math.sqrt(5), math.sqrt(8)])
+    np.testing.assert_allclose(basis.shrink, expected, rtol=1e-15)
+
+
+@pytest.mark.parametrize(("n_dims", "n_centres", "width"), [(1, 1, 0.5), (1, 5, 1.0), (2, 3, 0.7), (3, 2, 1.5)])
+@SETTINGS
+@given(data=st.data())
+def test_rbf_sparse_equals_formula(n_dims: int, n_centres: int, width: float, data: st.DataObject) -> None:
+    basis = make_fixed_basis(n_dims, "rbf", n_centres=n_centres, rbf_width=width)
+    assert isinstance(basis, RBFBasis)
+    assert basis.n_basis == n_centres**n_dims
+    s = data.draw(unit_states(n_dims))
+    spacing = 1.0 / (n_centres - 1) if n_centres > 1 else 1.0
+    centres = coefficient_grid(n_dims, n_centres) * spacing if n_centres > 1 else np.full((1, n_dims), 0.5)
+    sigma = width * spacing
+    expected = np.exp(-np.sum((s - centres) ** 2, axis=1) / (2 * sigma**2))
+    idx, val = basis.active(s)
+    np.testing.assert_array_equal(idx, np.arange(basis.n_basis))
+    np.testing.assert_allclose(val, expected, rtol=1e-12, atol=1e-300)
+
+
+def test_rbf_values_by_hand() -> None:
+    """Three centres 0, 0.5, 1 with sigma = 0.5 at s = 0.25: exp(-1/8), exp(-1/8), exp(-9/8)."""
+    basis = RBFBasis(1, 3, width=1.0)
+    _, val = basis.active(np.array([0.25]))
+    np.testing.assert_allclose(val, np.exp([-1 / 8, -1 / 8, -9 / 8]), rtol=1e-14)
+
+
+@pytest.mark.parametrize(("n_dims", "order"), [(1, 0), (1, 4), (2, 2), (3, 3)])
+@SETTINGS
+@given(data=st.data())
+def test_polynomial_sparse_equals_formula(n_dims: int, order: int, data: st.DataObject) -> None:
+    basis = make_fixed_basis(n_dims, "polynomial", order=order)
+    assert isinstance(basis, PolynomialBasis)
+    assert basis.n_basis == (order + 1) ** n_dims
+    s = data.draw(unit_states(n_dims))
+    exps = coefficient_grid(n_dims, order + 1)
+    expected = np.prod(s[None, :] ** exps, axis=1)
+    idx, val = basis.active(s)
+    np.testing.assert_array_equal(idx, np.arange(basis.n_basis))
+    np.testing.assert_allclose(val, expected, rtol=1e-12, atol=1e-300)
+
+
+def test_polynomial_values_by_hand() -> None:
+    """Order 1 in 2-D at s = (0.5, 0.25): 1, s1, s0, s0 s1."""
+    _, val = PolynomialBasis(2, 1).active(np.array([0.5, 0.25]))
+    np.testing.assert_array_equal(val, [1.0, 0.25, 0.5, 0.125])
+
+
+# ---------------------------------------------------------------- partition of unity and errors
+
+
+@pytest.mark.parametrize(("order", "scale", "n_dims"), BSPLINE_CASES)
+def test_bspline_tiles_partition_unity(order: int, scale: int, n_dims: int) -> None:
+    """``sum_k prod_d B_n(2^j s_d - k_d) = 1`` on [0, 1]^D: active values divided by the normalisers ``c^D``."""
+    basis = make_fixed_basis(n_dims, "bspline", order=order, scale=scale)
+    c = get_family("bspline", order).normaliser(2**scale)
+    rng = np.random.default_rng(17 + order + 5 * scale + 25 * n_dims)
+    states = np.vstack([rng.random((40, n_dims)), np.zeros(n_dims), np.full(n_dims, 0.5)])
+    for s in states:
+        _, val = basis.active(s)
+        assert abs(val.sum() / c**n_dims - 1.0) < 1e-12
+
+
+def test_unknown_family_lists_valid_names() -> None:
+    with pytest.raises(ValueError, match="Unknown basis family 'wavelet9'") as info:
+        make_fixed_basis(2, "wavelet9")
+    message = str(info.value)
+    for name in ("fourier", "rbf", "tiles", "polynomial", "bspline", "haar", "db4", "d8"):
+        assert repr(name) in message
+
+
+def test_family_aliases() -> None:
+    """``tile_coding`` / ``poly`` / ``gaussian`` name the comparison families; case does not matter."""
+    assert make_fixed_basis(2, "tile_coding", n_tiles=5).n_basis == 25
+    assert isinstance(make_fixed_basis(2, "Poly", order=1), PolynomialBasis)
+    assert isinstance(make_fixed_basis(2, "gaussian", n_centres=2), RBFBasis)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(family="fourier", order=-1), "order must be >= 0"),
+        (dict(family="rbf", n_centres=0), "at least one centre"),
+        (dict(family="rbf", rbf_width=0.0), "width must be > 0"),
+        (dict(family="tiles", n_tiles=0), "n_tiles >= 1"),
+        (dict(family="bspline", scale=-1), "scale must be >= 0"),
+        (dict(family="bspline", order=7), "orders"),
+    ],
+)
+def test_bad_sizes_are_value_errors(kwargs: dict, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        make_fixed_basis(2, **kwargs)
