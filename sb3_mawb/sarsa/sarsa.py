@@ -186,6 +186,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         self._rng = np.random.default_rng(self.seed)
         self._alpha = np.array([self.alpha])
         self._params = np.zeros(5)
+        self._ext: BasisExtractor | None = None
         self._traces: TraceStore | None = None
         self._step: _StepState | None = None
         self._td_abs_sum = 0.0
@@ -197,11 +198,12 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         return self.policy.features_extractor
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_traces", "_step", "_alpha", "_params", "_rng"]
+        return [*super()._excluded_save_params(), "_traces", "_step", "_alpha", "_params", "_rng", "_ext"]
 
     def _prepare_step_state(self) -> None:
         """(Re)build traces and working memory sized for the current basis."""
         ext = self.extractor
+        self._ext = ext  # a plain reference: torch's Module.__getattr__ is slow on the hot path
         self._traces = TraceStore(ext.basis.capacity, ext.n_actions)
         self._step = _StepState(ext.basis.max_active, ext.n_actions, ext.scaler.n_dims, self._rng)
         self._params[P_GAMMA] = self.gamma
@@ -215,7 +217,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
     def _features(self, obs: np.ndarray, s: np.ndarray, idx: np.ndarray, val: np.ndarray) -> int:
         """Scale one raw observation into ``s`` and write its active functions; reject NaN/inf before anything
         changes (SPEC section 1)."""
-        ext = self.extractor
+        ext = self._ext
         clipped = scale_into(obs, ext.scaler.low, ext.scaler.inv_range, s)
         if clipped < 0:
             ext.scaler.check(obs, f"at step {self.num_timesteps}")  # raises, naming the value and dimension
@@ -231,7 +233,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
     def _update(self, reward: float, n1: int, a1: int, bootstrap: bool, end_episode: bool) -> int:
         """The Sarsa(lambda) update of the current transition, then adaptation; return the (refreshed) count of
         functions active at s'."""
-        ext = self.extractor
+        ext = self._ext
         st = self._step
         tr = self._traces
         delta = sarsa_step(

@@ -1,0 +1,85 @@
+"""Steps per second of AdaptiveLinearSarsa.learn() against the VecEnv limit and SB3's DQN, measured side by side."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from functools import partial
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3 import DQN
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from sb3_mawb import AdaptiveLinearSarsa
+
+#: name -> features_extractor_kwargs of the AdaptiveLinearSarsa configurations measured
+CONFIGS: dict[str, dict] = {
+    "bspline o2 s2": dict(basis="fixed", family="bspline", order=2, scale=2),
+    "fourier o5": dict(basis="fixed", family="fourier", order=5),
+    "tiles 6x6": dict(basis="fixed", family="tiles", n_tiles=6),
+}
+
+
+def vecenv_rate(env_id: str, steps: int, seed: int) -> float:
+    """Random-action steps/s of ``DummyVecEnv(Monitor(env))``: the limit of any SB3-style training loop."""
+    env = DummyVecEnv([lambda: Monitor(gym.make(env_id))])
+    env.seed(seed)
+    env.reset()
+    rng = np.random.default_rng(seed)
+    actions = rng.integers(0, env.action_space.n, size=(steps, 1))
+    start = time.perf_counter()
+    for t in range(steps):
+        env.step(actions[t])
+    return steps / (time.perf_counter() - start)
+
+
+def learn_rate(make: Callable[[], object], steps: int) -> float:
+    """Steps/s of ``model.learn(steps)`` after a short warm-up (numba compilation, buffers)."""
+    model = make()
+    model.learn(min(1000, steps))
+    start = time.perf_counter()
+    model.learn(steps, reset_num_timesteps=False)
+    return steps / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--envs", nargs="+", default=["MountainCar-v0", "Acrobot-v1"])
+    parser.add_argument("--steps", type=int, default=20_000, help="steps per measurement")
+    parser.add_argument("--dqn-steps", type=int, default=5_000, help="steps for DQN (it is slow)")
+    parser.add_argument("--repeats", type=int, default=3, help="measurements per cell; the median is reported")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--configs", nargs="*", default=list(CONFIGS), help=f"a subset of {list(CONFIGS)}")
+    args = parser.parse_args()
+
+    print("| env | learner | steps/s | ratio to VecEnv limit |")
+    print("|---|---|---:|---:|")
+    for env_id in args.envs:
+        rows: dict[str, list[float]] = {"VecEnv limit (random actions)": []}
+        rows.update({f"AdaptiveLinearSarsa {name}": [] for name in args.configs})
+        rows["SB3 DQN"] = []
+        for _ in range(args.repeats):  # interleave so that machine noise hits every row alike
+            rows["VecEnv limit (random actions)"].append(vecenv_rate(env_id, args.steps, args.seed))
+            for name in args.configs:
+                kwargs = CONFIGS[name]
+                sarsa = partial(
+                    AdaptiveLinearSarsa,
+                    "WaveletPolicy",
+                    env_id,
+                    seed=args.seed,
+                    policy_kwargs=dict(features_extractor_kwargs=kwargs),
+                )
+                rows[f"AdaptiveLinearSarsa {name}"].append(learn_rate(sarsa, args.steps))
+            dqn = partial(DQN, "MlpPolicy", env_id, seed=args.seed)
+            rows["SB3 DQN"].append(learn_rate(dqn, args.dqn_steps))
+        limit = float(np.median(rows["VecEnv limit (random actions)"]))
+        for name, rates in rows.items():
+            rate = float(np.median(rates))
+            print(f"| {env_id} | {name} | {rate:,.0f} | {rate / limit:.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
