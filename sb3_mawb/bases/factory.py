@@ -16,7 +16,7 @@ FAMILY_ALIASES = {"tile_coding": "tiles", "tilecoding": "tiles", "poly": "polyno
 #: wavelet names whose order is not fixed by the name
 ORDER_NEEDED = ("bspline", "bspline_mother", "daubechies", "daubechies_mother")
 #: the values ``basis=`` takes
-BASIS_KINDS = ("fixed",)
+BASIS_KINDS = ("fixed", "awr", "ifdd", "ifdd+", "ibfdd", "mawb")
 
 
 def make_fixed_basis(

@@ -13,6 +13,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.common.utils import is_vectorized_observation
 
+from sb3_mawb.adaptation.factory import make_adaptive_basis
 from sb3_mawb.bases.base import Basis
 from sb3_mawb.bases.factory import BASIS_KINDS, make_fixed_basis
 from sb3_mawb.bases.scaling import ObservationScaler
@@ -47,7 +48,10 @@ class BasisExtractor(BaseFeaturesExtractor):
         scaler = ObservationScaler(observation_space, observation_bounds)
         if basis not in BASIS_KINDS:
             raise ValueError(f"Unknown basis {basis!r}; valid values: {list(BASIS_KINDS)}.")
-        built = make_fixed_basis(scaler.n_dims, **basis_kwargs)
+        if basis == "fixed":
+            built = make_fixed_basis(scaler.n_dims, **basis_kwargs)
+        else:
+            built = make_adaptive_basis(scaler.n_dims, basis, **basis_kwargs)
         super().__init__(observation_space, features_dim=built.n_basis)
         self.scaler = scaler
         self.basis: Basis = built

@@ -1,0 +1,21 @@
+"""Adaptation rules that grow a basis while learning: measures, AWR, IBFDD, MAWB, IFDD/IFDD+ (chapters 4-7)."""
+
+from sb3_mawb.adaptation.awr import AWR
+from sb3_mawb.adaptation.factory import ADAPTIVE_KINDS, make_adaptive_basis
+from sb3_mawb.adaptation.ibfdd import IBFDD
+from sb3_mawb.adaptation.ifdd import IFDDBasis
+from sb3_mawb.adaptation.mawb import AdaptiveBasis
+from sb3_mawb.adaptation.measures import VARIANTS, MeasureTable, measure, read_measure
+
+__all__ = [
+    "ADAPTIVE_KINDS",
+    "AWR",
+    "AdaptiveBasis",
+    "IBFDD",
+    "IFDDBasis",
+    "MeasureTable",
+    "VARIANTS",
+    "make_adaptive_basis",
+    "measure",
+    "read_measure",
+]

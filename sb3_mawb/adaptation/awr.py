@@ -1,0 +1,205 @@
+"""AWR, adaptive wavelet refinement: split the worst-fitting function into its children (chapter 5, algorithm 2)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from sb3_mawb.adaptation.measures import COL_N, COL_S, COL_T, WIDTH, read_measure, update_measure, variant_code
+from sb3_mawb.bases.adaptive import GrowingBasis, TraceLike, support_length
+from sb3_mawb.bases.atoms import atom_value
+
+#: measure slots of a basis function: relevance (eq. 4.1), observed error (eq. 4.6), absolute error (eq. 4.5)
+RHO, OBSERVED, ABSOLUTE = 0, 1, 2
+
+
+class AWR:
+    """The splitting rule of algorithm 2 (SPEC section 7), acting on a :class:`GrowingBasis`.
+
+    Each step, for every function active at s: update its relevance ``rho``, observed error ``O``, absolute error
+    ``A`` and count ``T``; for every dimension of the tile and every child ``t`` (the factor ``f_{j,k}`` becomes
+    ``f_{j+1,2k+t}``, ``t = 0..len(mask)-1``) update the child's relevance and count (only at states inside the
+    child's support). Then, among the functions active at this step, take the one with the largest score
+    ``O - |rho|``; if it is at least ``split_tolerance``, split it in the dimension whose children have the largest
+    mean ``|rho|`` (children outside the cube count as 0 in the mean), provided that mean is > 0.
+
+    The score uses ``|rho|`` where SPEC section 7 writes ``rho``: the two agree for ``rho >= 0``, and with ``|rho|``
+    a child, which starts with ``O = 0`` and the relevance it gathered as a candidate, cannot split again before
+    ``O > |rho| + tau_s`` (the guarantee of section 5.3; the author's code also uses ``|R|``). ``O`` and ``rho`` are
+    read in the same variant (``relevance``). Functions at ``max_scale`` in every dimension are not split.
+
+    :param basis: the basis it splits.
+    :param split_tolerance: ``tau_s``.
+    :param relevance: ``"plain"``, ``"attenuated"``, ``"decayed"`` or ``"both"`` (SPEC section 6).
+    :param decay: the EWMA weight ``eps`` of eq. 4.4.
+    """
+
+    def __init__(self, basis: GrowingBasis, split_tolerance: float, relevance: str = "both", decay: float = 0.99):
+        if basis.family.mask is None:
+            raise ValueError(f"AWR needs a refinable family (a two-scale mask); {basis.family.name!r} has none.")
+        if not 0.0 <= decay < 1.0:
+            raise ValueError(f"decay must be in [0, 1), got {decay}.")
+        self.basis = basis
+        self.split_tolerance = float(split_tolerance)
+        self.relevance = relevance
+        self.variant = variant_code(relevance)
+        self.decay = float(decay)
+        self.mask_len = len(basis.family.mask)
+        cap = basis.capacity
+        self.stats = np.zeros((cap, 3 * WIDTH))
+        self.child_start = -np.ones(cap, dtype=np.int64)
+        self.child_stats = np.zeros((64, WIDTH))
+        self.child_n = 0
+        for t in basis.tiles.live_ids():
+            self.on_new_tile(int(t), -1, -1, -1)
+
+    def on_capacity(self, capacity: int) -> None:
+        """Grow the per-id arrays to ``capacity``."""
+        if capacity > self.stats.shape[0]:
+            stats = np.zeros((capacity, self.stats.shape[1]))
+            stats[: self.stats.shape[0]] = self.stats
+            self.stats = stats
+            start = -np.ones(capacity, dtype=np.int64)
+            start[: self.child_start.shape[0]] = self.child_start
+            self.child_start = start
+
+    def on_new_tile(self, tile: int, parent: int, slot: int, t: int) -> None:
+        """Give ``tile`` zero statistics and a zeroed block of child statistics; a split child (``parent >= 0``)
+        keeps the relevance and count it gathered as a candidate (O = 0, SPEC section 7)."""
+        self.on_capacity(self.basis.capacity)
+        length = int(self.basis.tiles.length[tile]) * self.mask_len
+        if self.child_n + length > self.child_stats.shape[0]:
+            grown = np.zeros((max(self.child_n + length, 2 * self.child_stats.shape[0]), WIDTH))
+            grown[: self.child_n] = self.child_stats[: self.child_n]
+            self.child_stats = grown
+        self.child_start[tile] = self.child_n
+        self.child_stats[self.child_n : self.child_n + length] = 0.0
+        self.child_n += length
+        self.stats[tile] = 0.0
+        if parent >= 0:
+            row = self.child_start[parent] + slot * self.mask_len + t
+            self.stats[tile, RHO * WIDTH : RHO * WIDTH + WIDTH] = self.child_stats[row]
+
+    def step(
+        self, s: np.ndarray, idx: np.ndarray, val: np.ndarray, n: int, delta: float, weights: np.ndarray,
+        traces: TraceLike | None,
+    ) -> np.ndarray:  # fmt: skip
+        """Update the measures of the active functions and their children; do at most one split (algorithm 2)."""
+        b = self.basis
+        at, ti, f = b.atoms, b.tiles, b.family_table
+        best, score = _awr_update(
+            s, idx, val, n, delta, self.decay, self.variant, b.max_scale, at.binary, f.ints, f.floats, f.tables,
+            f.lengths, at.dim, at.scale, at.res, at.k, at.c, ti.start, ti.length, ti.omega, ti.pool, self.stats,
+            self.child_start, self.child_stats, self.mask_len,
+        )  # fmt: skip
+        if best < 0 or score < self.split_tolerance:
+            return weights
+        slot = self.split_dimension(best)
+        if slot < 0 or not b.can_grow(len(b.children(best, slot)) - 1):
+            return weights
+        return b.split(best, slot, weights, traces)
+
+    def child_relevance(self, tile: int, slot: int, t: int) -> float:
+        """The relevance (in the chosen variant) of child ``t`` of ``tile`` in the dimension of atom ``slot``."""
+        b = self.basis
+        a = b.tiles.atoms_of(tile)[slot]
+        dim, fam, scale, k = b.atoms.key_of(a)
+        sup = b.family.support
+        length = support_length(sup[0], sup[1], b.atoms.resolution(fam, scale + 1), 2 * k + t)
+        own = float(b.atoms.length[a])
+        omega = float(b.tiles.omega[tile]) / own * length if own > 0 else 0.0
+        row = self.child_stats[self.child_start[tile] + slot * self.mask_len + t]
+        return float(read_measure(row[COL_T], row[COL_S], row[COL_N], omega, self.variant, self.decay))
+
+    def split_dimension(self, tile: int) -> int:
+        """The slot (atom index) whose children have the largest mean ``|rho|``, or -1 if none is > 0."""
+        b = self.basis
+        key = b.tiles.atoms_of(tile)
+        best, best_mean = -1, 0.0
+        for slot, a in enumerate(key):
+            if b.atoms.scale[a] >= b.max_scale:
+                continue
+            mean = sum(abs(self.child_relevance(tile, slot, t)) for t in range(self.mask_len)) / self.mask_len
+            if mean > best_mean:
+                best, best_mean = slot, mean
+        return best
+
+    def score(self, tile: int) -> float:
+        """``O - |rho|`` of basis function ``tile`` in the chosen variant."""
+        omega = float(self.basis.tiles.omega[tile])
+        row = self.stats[tile]
+        o = read_measure(row[WIDTH], row[WIDTH + 1], row[WIDTH + 2], omega, self.variant, self.decay)
+        r = read_measure(row[0], row[1], row[2], omega, self.variant, self.decay)
+        return float(o - abs(r))
+
+    def get_state(self) -> dict[str, Any]:
+        """Statistics as arrays."""
+        n = self.basis.tiles.n
+        return {
+            "stats": self.stats[:n].copy(),
+            "child_start": self.child_start[:n].copy(),
+            "child_stats": self.child_stats[: self.child_n].copy(),
+            "child_n": self.child_n,
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`get_state` returned."""
+        cap = self.basis.capacity
+        self.stats = np.zeros((cap, 3 * WIDTH))
+        stats = np.asarray(state["stats"], dtype=np.float64)
+        self.stats[: stats.shape[0]] = stats
+        self.child_start = -np.ones(cap, dtype=np.int64)
+        start = np.asarray(state["child_start"], dtype=np.int64)
+        self.child_start[: start.shape[0]] = start
+        self.child_n = int(state["child_n"])
+        self.child_stats = np.zeros((max(64, self.child_n), WIDTH))
+        self.child_stats[: self.child_n] = np.asarray(state["child_stats"], dtype=np.float64).reshape(-1, WIDTH)
+
+
+@njit(cache=True)
+def _awr_update(
+    s, idx, val, n, delta, eps, variant, max_scale, binary, fam_ints, fam_floats, fam_tables, fam_lengths,
+    a_dim, a_scale, a_res, a_k, a_c, t_start, t_len, t_omega, pool, stats, child_start, child_stats, mask_len,
+):  # pragma: no cover - compiled  # fmt: skip
+    """Measures of the active functions and their children; return the best split candidate and its score."""
+    abs_delta = abs(delta)
+    best = -1
+    best_score = -np.inf
+    root2 = math.sqrt(2.0)
+    for j in range(n):
+        i = idx[j]
+        v = val[j]
+        update_measure(stats, i, 0, delta * v, eps)
+        update_measure(stats, i, WIDTH, abs_delta * v, eps)
+        update_measure(stats, i, 2 * WIDTH, abs_delta, eps)
+        splittable = False
+        cs = child_start[i]
+        for q in range(t_len[i]):
+            a = pool[t_start[i] + q]
+            if a_scale[a] >= max_scale:
+                continue
+            splittable = True
+            d = a_dim[a]
+            res = a_res[a]
+            k = a_k[a]
+            parent = a_c[a] * atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, 0, res * s[d] - k)
+            if parent == 0.0:
+                continue
+            c_child = a_c[a] if binary else a_c[a] * root2
+            u = 2.0 * res * s[d] - 2.0 * k
+            for t in range(mask_len):
+                cv = atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, 0, u - t)
+                if cv != 0.0:
+                    update_measure(child_stats, cs + q * mask_len + t, 0, delta * v / parent * c_child * cv, eps)
+        if splittable:
+            omega = t_omega[i]
+            o = read_measure(stats[i, WIDTH], stats[i, WIDTH + 1], stats[i, WIDTH + 2], omega, variant, eps)
+            r = read_measure(stats[i, 0], stats[i, 1], stats[i, 2], omega, variant, eps)
+            sc = o - abs(r)
+            if sc > best_score:
+                best_score = sc
+                best = i
+    return best, best_score

@@ -1,0 +1,71 @@
+"""Build an adaptive basis (AWR, IFDD, IFDD+, IBFDD, MAWB) from ``features_extractor_kwargs`` (chapters 5-7)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sb3_mawb.adaptation.ifdd import IFDDBasis
+from sb3_mawb.adaptation.mawb import AdaptiveBasis
+from sb3_mawb.bases.adaptive import GrowingBasis
+from sb3_mawb.wavelets import get_family
+
+#: the adaptive values of ``basis=``
+ADAPTIVE_KINDS = ("awr", "ifdd", "ifdd+", "ibfdd", "mawb")
+_COMMON = {"max_basis_size"}
+_WAVELET = {"family", "order", "scale", "variant", "tail_energy", "relevance", "decay", "max_scale"}
+_ALLOWED = {
+    "awr": _COMMON | _WAVELET | {"split_tolerance"},
+    "ibfdd": _COMMON | _WAVELET | {"conjunction_tolerance"},
+    "mawb": _COMMON | _WAVELET | {"split_tolerance", "conjunction_tolerance"},
+    "ifdd": _COMMON | {"family", "n_tiles", "ifdd_threshold"},
+    "ifdd+": _COMMON | {"family", "n_tiles", "ifdd_threshold"},
+}
+#: default split tolerance: the author's 500 on his O scale (100 x the decayed mean, SPEC section 15) is 5 here
+DEFAULT_SPLIT_TOLERANCE = 5.0
+#: default conjunction tolerance (the author's agent, SPEC section 15; same scale as ours)
+DEFAULT_CONJUNCTION_TOLERANCE = 0.2
+
+
+def make_adaptive_basis(n_dims: int, basis: str, **kwargs: Any) -> GrowingBasis:
+    """An adaptive basis over ``[0, 1]^n_dims`` (SPEC sections 7-10).
+
+    :param n_dims: the number of state dimensions D.
+    :param basis: ``"awr"`` (chapter 5), ``"ibfdd"`` (chapter 6), ``"mawb"`` (chapter 7), ``"ifdd"`` or
+        ``"ifdd+"`` (baselines on binary tiles).
+    :param kwargs: for the wavelet rules ``family`` (``"bspline"``, ``"haar"``, ``"tiles"`` = order-0 B-spline,
+        a Daubechies name), ``order`` (default 2 for B-splines), ``scale`` (default 1), ``variant``,
+        ``tail_energy``, ``split_tolerance`` (default 5.0), ``conjunction_tolerance`` (default 0.2),
+        ``relevance`` (``"plain"``, ``"attenuated"``, ``"decayed"``, ``"both"``; default ``"both"``), ``decay``
+        (default 0.99), ``max_basis_size`` (default None), ``max_scale`` (default 7); for IFDD ``n_tiles``
+        (default 6) and ``ifdd_threshold`` (default 1.0).
+    """
+    if basis not in _ALLOWED:
+        raise ValueError(f"Unknown adaptive basis {basis!r}; valid values: {list(ADAPTIVE_KINDS)}.")
+    unknown = sorted(set(kwargs) - _ALLOWED[basis])
+    if unknown:
+        raise TypeError(f"basis={basis!r} does not take the keyword(s) {unknown}; it takes {sorted(_ALLOWED[basis])}.")
+    max_basis_size = kwargs.get("max_basis_size")
+    if basis in ("ifdd", "ifdd+"):
+        family = kwargs.get("family", "tiles")
+        if family not in ("tiles", "tile_coding"):
+            raise ValueError(f"IFDD works on binary tiles: family must be 'tiles', got {family!r}.")
+        return IFDDBasis(
+            n_dims, kwargs.get("n_tiles", 6), kwargs.get("ifdd_threshold", 1.0), basis == "ifdd+", max_basis_size
+        )
+    name = kwargs.get("family", "bspline")
+    if name in ("tiles", "tile_coding"):
+        family = get_family("bspline", 0)
+    else:
+        extra: dict[str, Any] = {"variant": kwargs.get("variant", "full")}
+        if extra["variant"] == "tailless" and "tail_energy" in kwargs:
+            extra["tail_energy"] = kwargs["tail_energy"]
+        order = kwargs.get("order")
+        if order is None and name in ("bspline", "daubechies"):
+            order = 2
+        family = get_family(name, order, **extra)
+    split = kwargs.get("split_tolerance", DEFAULT_SPLIT_TOLERANCE) if basis in ("awr", "mawb") else None
+    conj = kwargs.get("conjunction_tolerance", DEFAULT_CONJUNCTION_TOLERANCE) if basis != "awr" else None
+    return AdaptiveBasis(
+        n_dims, family, kwargs.get("scale", 1), split, conj, kwargs.get("relevance", "both"),
+        kwargs.get("decay", 0.99), basis == "mawb", max_basis_size, kwargs.get("max_scale", 7),
+    )  # fmt: skip
