@@ -1,0 +1,99 @@
+"""Callbacks for adaptive bases: the adaptive phase then freeze (SPEC section 11), and basis-size logging."""
+
+from __future__ import annotations
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+
+class AdaptationSchedule(BaseCallback):
+    """Adapt the basis for ``n_episodes`` episodes or ``n_timesteps`` steps of training, then freeze it.
+
+    The thesis adapts for 20 episodes and then learns the weights on the frozen basis for 80 more (SPEC section
+    11). Freezing sets ``basis.adapting = False``: no measures, splits or conjunctions any more, while Sarsa keeps
+    updating the weights. Counting starts when training starts; :meth:`reenable` starts a new adaptive phase of
+    the same length from the current moment. Whichever limit is reached first freezes; a fixed basis is left alone.
+
+    :param n_episodes: episodes of adaptation (None: no episode limit).
+    :param n_timesteps: timesteps of adaptation (None: no timestep limit).
+    :param verbose: 1 prints a line when the basis freezes.
+    """
+
+    def __init__(self, n_episodes: int | None = None, n_timesteps: int | None = None, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        if n_episodes is None and n_timesteps is None:
+            raise ValueError("AdaptationSchedule needs n_episodes or n_timesteps (e.g. n_episodes=20, the thesis').")
+        for name, value in (("n_episodes", n_episodes), ("n_timesteps", n_timesteps)):
+            if value is not None and value < 0:
+                raise ValueError(f"{name} must be >= 0 or None, got {value}.")
+        self.n_episodes = n_episodes
+        self.n_timesteps = n_timesteps
+        self.episodes = 0
+        self.timesteps = 0
+        self.frozen = False
+
+    @property
+    def basis(self):  # noqa: ANN201 - a Basis
+        """The model's basis."""
+        return self.model.policy.features_extractor.basis
+
+    def _on_training_start(self) -> None:
+        if self.basis.adaptive and not self.frozen:
+            self.basis.adapting = True
+            self._check()
+
+    def reenable(self) -> None:
+        """Start a new adaptive phase (same lengths) from now."""
+        self.episodes = 0
+        self.timesteps = 0
+        self.frozen = False
+        if self.model is not None and self.basis.adaptive:
+            self.basis.adapting = True
+
+    def _check(self) -> None:
+        """Freeze once a limit is reached."""
+        done = (self.n_episodes is not None and self.episodes >= self.n_episodes) or (
+            self.n_timesteps is not None and self.timesteps >= self.n_timesteps
+        )
+        if done and not self.frozen:
+            self.basis.adapting = False
+            self.frozen = True
+            if self.verbose:
+                print(f"AdaptationSchedule: basis frozen at {self.basis.n_basis} functions, step {self.num_timesteps}")
+
+    def _on_step(self) -> bool:
+        if not self.basis.adaptive or self.frozen:
+            return True
+        self.timesteps += 1
+        self.episodes += int(np.sum(self.locals.get("dones", [False])))
+        self._check()
+        return True
+
+
+class BasisLogger(BaseCallback):
+    """Log ``train/n_basis``, ``train/n_candidates``, ``train/splits``, ``train/conjunctions`` every ``log_freq`` steps.
+
+    The learner logs them with its episode summaries; this callback gives a regular timestep axis in TensorBoard.
+
+    :param log_freq: steps between records.
+    """
+
+    def __init__(self, log_freq: int = 1000, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        if log_freq < 1:
+            raise ValueError(f"log_freq must be >= 1, got {log_freq}.")
+        self.log_freq = int(log_freq)
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.log_freq == 0:
+            basis = self.model.policy.features_extractor.basis
+            self.logger.record("train/n_basis", basis.n_basis)
+            if basis.adaptive:
+                self.logger.record("train/n_candidates", basis.n_candidates)
+                self.logger.record("train/splits", basis.n_splits)
+                self.logger.record("train/conjunctions", basis.n_conjunctions)
+            self.logger.dump(step=self.num_timesteps)
+        return True
+
+
+__all__ = ["AdaptationSchedule", "BasisLogger"]

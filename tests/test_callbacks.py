@@ -1,0 +1,59 @@
+"""The adaptation schedule freezes the basis (weights keep learning) and TensorBoard shows the size history."""
+
+from __future__ import annotations
+
+import glob
+
+import numpy as np
+import pytest
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+from sb3_mawb.callbacks import AdaptationSchedule, BasisLogger
+from sb3_mawb.sarsa.sarsa import AdaptiveLinearSarsa
+
+KWARGS = dict(basis="mawb", family="bspline", order=2, scale=1, split_tolerance=0.5, conjunction_tolerance=0.05)
+
+
+def test_tensorboard_n_basis_grows_then_stays_flat_after_freeze(tmp_path) -> None:
+    model = AdaptiveLinearSarsa(
+        "WaveletPolicy", "MountainCar-v0", seed=0, tensorboard_log=str(tmp_path),
+        policy_kwargs=dict(features_extractor_kwargs=KWARGS),
+    )  # fmt: skip
+    schedule = AdaptationSchedule(n_timesteps=3000)
+    model.learn(6000, callback=[schedule, BasisLogger(log_freq=500)], log_interval=1000)
+    basis = model.policy.features_extractor.basis
+    assert schedule.frozen and basis.adapting is False
+    acc = EventAccumulator(glob.glob(str(tmp_path / "*" / "events.*"))[0])
+    acc.Reload()
+    events = acc.Scalars("train/n_basis")
+    steps = np.array([e.step for e in events])
+    sizes = np.array([e.value for e in events])
+    assert list(steps) == list(range(500, 6001, 500))
+    adaptive, frozen = sizes[steps <= 3000], sizes[steps > 3000]
+    assert adaptive[-1] > adaptive[0] > 4  # grew from the 8 initial functions during the adaptive phase
+    assert np.all(frozen == adaptive[-1])  # flat once frozen
+    assert sizes[-1] == basis.n_basis
+
+
+def test_frozen_basis_keeps_learning_weights_and_can_be_reenabled() -> None:
+    model = AdaptiveLinearSarsa(
+        "WaveletPolicy", "MountainCar-v0", seed=1, policy_kwargs=dict(features_extractor_kwargs=KWARGS)
+    )
+    schedule = AdaptationSchedule(n_episodes=0)
+    model.learn(500, callback=schedule)
+    ext = model.policy.features_extractor
+    assert ext.n_basis == 8 and ext.basis.version == 0  # frozen from the first step: never grew
+    before = ext.weights.copy()
+    model.learn(500, callback=schedule, reset_num_timesteps=False)
+    assert np.abs(ext.weights - before).max() > 0  # weights learned on the frozen basis
+    assert ext.n_basis == 8
+    schedule.n_episodes = None
+    schedule.n_timesteps = 2000
+    schedule.reenable()
+    model.learn(2000, callback=schedule, reset_num_timesteps=False)
+    assert ext.n_basis > 8 and schedule.frozen
+
+
+def test_schedule_needs_a_limit() -> None:
+    with pytest.raises(ValueError, match="n_episodes or n_timesteps"):
+        AdaptationSchedule()
