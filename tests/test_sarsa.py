@@ -328,3 +328,33 @@ def test_termination_does_not_bootstrap() -> None:
     assert w[0].max() == pytest.approx(0.5 * math.sqrt(2.0), rel=1e-14)
     assert np.count_nonzero(w[0]) == 1
     np.testing.assert_array_equal(w[1], [5.0, 5.0])
+
+
+# ---------------------------------------------------------------- algorithm settings
+
+
+def test_defaults_just_work() -> None:
+    """``AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0")``: order-2 B-splines at scale 2, (4 + 2)^2
+    functions, 3 actions, thesis defaults lambda 0.9, epsilon 0.05, gamma 1, alpha0 1, accumulating traces."""
+    model = AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0", seed=0)
+    assert model.extractor.n_basis == 36
+    assert model.extractor.weights.shape == (36, 3)
+    assert (model.trace_decay, model.exploration_rate, model.gamma, model.alpha) == (0.9, 0.05, 1.0, 1.0)
+    assert (model.traces, model.step_size) == ("accumulating", "alpha_bounds")
+    alias = AdaptiveLinearSarsa("LinearPolicy", "MountainCar-v0", seed=0)
+    assert type(alias.policy) is type(model.policy)
+
+
+def test_constant_step_size_follows_a_schedule() -> None:
+    """alpha(progress) = 0.1 * progress_remaining: step t of 10 uses 0.1 * (1 - (t - 1) / 10); the first step's
+    update (terminal, delta = r - 0 = 1, e = sqrt 2) moves one weight by 0.1 * sqrt 2, and the last uses 0.01."""
+    env = TimeLimit(TwoPointEnv(terminate=True), max_episode_steps=5)
+    model = AdaptiveLinearSarsa(
+        "WaveletPolicy", env, learning_rate=lambda progress: 0.1 * progress, step_size="constant", seed=0,
+        policy_kwargs=dict(features_extractor_kwargs=dict(family="tiles", n_tiles=2)),
+    )  # fmt: skip
+    model.learn(1)
+    assert model.extractor.weights[0].sum() == pytest.approx(0.1 * math.sqrt(2.0), rel=1e-14)
+    assert model.alpha == pytest.approx(0.1, rel=1e-14)
+    model.learn(10)
+    assert model.alpha == pytest.approx(0.01, rel=1e-12)
