@@ -201,6 +201,21 @@ def test_multiresolution_sparse_equals_dense(
     assert_sparse_equals_dense(basis, s, reference, atol=1e-6 * max(1.0, np.abs(reference).max()))
 
 
+@pytest.mark.parametrize(("order", "n_dims"), [(2, 1), (3, 2)])
+def test_daubechies_multiresolution_sparse_equals_dense(order: int, n_dims: int) -> None:
+    """Daubechies father tiles at scale 1 plus ``dbN_mother`` cross tiles at scales 1..2, on 30 random states."""
+    father = get_family("daubechies", order)
+    mother = get_family("daubechies_mother", order)
+    basis = make_fixed_basis(n_dims, "daubechies", order=order, scale=1, multiresolution=True, max_scale=2)
+    for s in np.random.default_rng(order).random((30, n_dims)):
+        parts = [block_values(s, [(father, 2)] * n_dims)]
+        for level in (1, 2):
+            for pattern in itertools.product((False, True), repeat=n_dims):
+                if any(pattern):
+                    parts.append(block_values(s, [(mother if m else father, 2**level) for m in pattern]))
+        assert_sparse_equals_dense(basis, s, np.concatenate(parts))
+
+
 def test_multiresolution_count() -> None:
     """Order 2, scales 1..2, D = 2: 4^2 fathers; level 1: 2*4*6 + 6^2; level 2: 2*6*8 + 8^2 (mother: r + 2n)."""
     basis = make_fixed_basis(2, "bspline", order=2, scale=1, multiresolution=True, max_scale=2)

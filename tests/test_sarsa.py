@@ -8,6 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch as th
 from gymnasium import spaces
 from gymnasium.wrappers import TimeLimit
 from stable_baselines3.common.callbacks import BaseCallback
@@ -358,3 +359,16 @@ def test_constant_step_size_follows_a_schedule() -> None:
     assert model.alpha == pytest.approx(0.1, rel=1e-14)
     model.learn(10)
     assert model.alpha == pytest.approx(0.01, rel=1e-12)
+
+
+def test_torch_paths_agree_with_the_numpy_ones() -> None:
+    """The extractor's ``forward`` gives ``phi(s)`` with ``phi(s) @ w = Q(s, .)``; the policy's torch ``forward``
+    picks the greedy actions ``predict`` picks."""
+    model = AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0", seed=0)
+    model.learn(1000)
+    obs = np.random.default_rng(4).uniform([-1.2, -0.07], [0.6, 0.07], (50, 2)).astype(np.float32)
+    phi = model.extractor(th.as_tensor(obs)).numpy()
+    assert phi.shape == (50, 36)
+    np.testing.assert_allclose(phi @ model.extractor.weights, model.policy.q_values(obs), rtol=1e-5, atol=1e-5)
+    greedy = model.policy(th.as_tensor(obs), deterministic=True).numpy()
+    np.testing.assert_array_equal(greedy, model.predict(obs, deterministic=True)[0])
