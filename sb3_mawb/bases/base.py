@@ -65,6 +65,19 @@ class Basis(ABC):
         """The ids in use (all of ``range(n_basis)`` for a fixed basis)."""
         return np.arange(self.n_basis)
 
+    def tiles(self) -> dict[str, np.ndarray]:
+        """What each function covers, for plots: ``lo``, ``hi`` ``(n_basis, D)`` (its support inside the unit cube;
+        the whole interval along dimensions it does not depend on), ``scale`` ``(n_basis,)`` (its finest scale) and
+        ``n_factors`` ``(n_basis,)`` (the number of dimensions it depends on). Globally supported functions cover the
+        cube at scale 0."""
+        n = self.n_basis
+        return {
+            "lo": np.zeros((n, self.n_dims)),
+            "hi": np.ones((n, self.n_dims)),
+            "scale": np.zeros(n, dtype=np.int64),
+            "n_factors": np.full(n, self.n_dims, dtype=np.int64),
+        }
+
     def get_state(self) -> dict[str, Any]:
         """What changes while learning, as numpy arrays and plain numbers (empty for a fixed basis)."""
         return {}

@@ -115,6 +115,30 @@ class TensorBasis(Basis):
         """Per-function step-size divisors (ones)."""
         return self._shrink
 
+    def tiles(self) -> dict[str, np.ndarray]:
+        """Supports, scales and factor counts of every tile, in id order (see :meth:`Basis.tiles`)."""
+        lo = np.zeros((self.n_basis, self.n_dims))
+        hi = np.ones((self.n_basis, self.n_dims))
+        scale = np.zeros(self.n_basis, dtype=np.int64)
+        for b, block in enumerate(self.blocks):
+            start = self._offset[b]
+            ranges = []
+            for f in block:
+                a, z = f.family.support
+                ks = np.asarray(f.translations, dtype=np.float64)
+                ranges.append(
+                    (np.clip((a + ks) / f.resolution - f.shift, 0, 1), np.clip((z + ks) / f.resolution - f.shift, 0, 1))
+                )
+            grids_lo = np.meshgrid(*[r[0] for r in ranges], indexing="ij")
+            grids_hi = np.meshgrid(*[r[1] for r in ranges], indexing="ij")
+            count = grids_lo[0].size
+            for d in range(self.n_dims):
+                lo[start : start + count, d] = grids_lo[d].ravel()
+                hi[start : start + count, d] = grids_hi[d].ravel()
+            finest = max(f.resolution // f.family.base_resolution for f in block)
+            scale[start : start + count] = int(np.log2(max(finest, 1)))
+        return {"lo": lo, "hi": hi, "scale": scale, "n_factors": np.full(self.n_basis, self.n_dims, dtype=np.int64)}
+
     def active_into(self, s: np.ndarray, idx: np.ndarray, val: np.ndarray) -> int:
         """Ids and values of the tiles nonzero at ``s`` (see :class:`Basis`)."""
         f = self.families
