@@ -1,0 +1,102 @@
+"""Measures (chapter 4) and AWR (chapter 5): theorem 4.1 by quadrature, attenuation/decay formulas, split choice."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from sb3_mawb.adaptation import AdaptiveBasis, read_measure
+from sb3_mawb.adaptation.awr import OBSERVED, RHO
+from sb3_mawb.adaptation.measures import WIDTH, MeasureTable, update_measure, variant_code
+from sb3_mawb.wavelets import get_family
+
+
+def test_attenuation_and_decay_follow_their_formulas() -> None:
+    eps, omega = 0.9, 0.5
+    xs = [2.0, -1.0, 4.0]
+    table = MeasureTable(1, 1)
+    for x in xs:
+        update_measure(table.stats, 0, 0, x, eps)
+    mean = sum(xs) / 3
+    decayed = (1 - eps) * (eps**2 * 2.0 + eps * -1.0 + 4.0)  # eq. 4.4: (1-eps) sum eps^(T-t) x_t
+    assert table.read(0, 0, omega, "plain", eps) == pytest.approx(omega * mean)
+    assert table.read(0, 0, omega, "attenuated", eps) == pytest.approx(omega * mean * 2 / 3)
+    assert table.read(0, 0, omega, "decayed", eps) == pytest.approx(omega * decayed)
+    assert table.read(0, 0, omega, "both", eps) == pytest.approx(omega * decayed * 2 / 3)
+    # the thesis' recursive form under eq. 4.4 gives the same value when the attenuation is applied on reading
+    rec, t = 0.0, 0
+    for x in xs:
+        rec = eps * rec + omega * (1 - eps) * x
+        t += 1
+    assert rec * (t - 1) / t == pytest.approx(table.read(0, 0, omega, "both", eps))
+    assert read_measure(0.0, 0.0, 0.0, 1.0, 3, eps) == 0.0
+    with pytest.raises(ValueError, match="relevance must be one of"):
+        variant_code("weighted")
+
+
+def test_theorem_4_1_relevance_converges_to_the_inner_product_on_the_cube() -> None:
+    """A 2-D order-2 tile partly outside [0, 1]^2, error surface g; states uniform on the cube, 100,000 samples."""
+    family = get_family("bspline", 2)
+    basis = AdaptiveBasis(2, family, 1, 1e9, None, relevance="plain")
+    ids = basis.function_ids()
+    # the conjunction of k = -2 (support [-1, 0.5]) in dim 0 and k = 1 (support [0.5, 2]) in dim 1
+    a0 = next(a for a in basis.initial_atoms if basis.atoms.key_of(a) == (0, 0, 1, -2))
+    a1 = next(a for a in basis.initial_atoms if basis.atoms.key_of(a) == (1, 0, 1, 1))
+    weights = np.zeros((basis.capacity, 1))
+    weights, tile = basis.add_tile(basis.tiles.canonical((a0, a1)), np.zeros(1), weights, None)
+    assert basis.tiles.omega[tile] == pytest.approx(0.25)
+    assert len(ids) == 8
+
+    def g(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return 1.0 + np.sin(3 * x) + x * y
+
+    rng = np.random.default_rng(0)
+    for s in rng.random((100_000, 2)):
+        idx, val = basis.active(s)
+        basis.awr.step(s, idx, val, len(idx), float(g(s[0], s[1])), weights, None)
+    got = basis.awr.stats[tile, RHO * WIDTH : RHO * WIDTH + 3]
+    rho = read_measure(got[0], got[1], got[2], basis.tiles.omega[tile], 0, 0.99)
+
+    def phi(y: float, x: float) -> float:
+        return float(family.atom(x, 2, -2) * family.atom(y, 2, 1))
+
+    want, _ = integrate.dblquad(lambda y, x: g(x, y) * phi(y, x), 0, 0.5, 0.5, 1.0)
+    assert got[0] == pytest.approx(25_000, rel=0.02)  # samples inside the support: about ||Omega|| * 100,000
+    assert rho == pytest.approx(want, rel=0.02)
+
+
+def test_awr_splits_the_function_with_largest_observed_error_minus_relevance() -> None:
+    """Order 0 (Haar) at scale 1 in 2-D: errors only on x0 in [0, 1/2) with opposite signs on its halves, so the
+    observed error stays while the relevance cancels: that tile is split, in dimension 0, and Q is unchanged."""
+    basis = AdaptiveBasis(2, get_family("bspline", 0), 1, 0.3, None, relevance="plain")
+    weights = np.zeros((basis.capacity, 1))
+    weights[: basis.tiles.n, 0] = np.arange(1, basis.tiles.n + 1)
+    target = next(t for t in basis.function_ids() if basis.atoms.key_of(basis.tiles.atoms_of(int(t))[0])[::3] == (0, 0))
+    rng = np.random.default_rng(1)
+    states = rng.random((400, 2))
+    q_before = np.array([weights[i, 0] @ v for i, v in (basis.active(s) for s in states)])
+    split_at = None
+    for step, s in enumerate(rng.random((2000, 2))):
+        delta = (1.0 if s[0] < 0.25 else -1.0) if s[0] < 0.5 else 0.0
+        idx, val = basis.active(s)
+        n_split = basis.n_splits
+        weights = basis.awr.step(s, idx, val, len(idx), delta, weights, None)
+        if basis.n_splits > n_split:
+            split_at = step
+            break
+    assert split_at is not None and not basis.tiles.alive[target]
+    # the children are the two halves [0, 1/4), [1/4, 1/2) of x0 at scale 2
+    new = [basis.atoms.key_of(basis.tiles.atoms_of(int(t))[0]) for t in basis.function_ids()]
+    assert (0, 0, 2, 0) in new and (0, 0, 2, 1) in new
+    q_after = np.array([weights[i, 0] @ v for i, v in (basis.active(s) for s in states)])
+    assert np.max(np.abs(q_after - q_before)) <= 1e-9
+    # a new child starts with O = 0 and the relevance (all delta = +1 on it) it gathered as a candidate
+    child = [t for t in basis.function_ids() if basis.atoms.key_of(basis.tiles.atoms_of(int(t))[0]) == (0, 0, 2, 0)]
+    row = basis.awr.stats[child[0]]
+    assert row[OBSERVED * WIDTH] == 0.0 and row[RHO * WIDTH] > 0
+
+
+def test_awr_needs_a_refinable_family() -> None:
+    with pytest.raises(ValueError, match="refinable"):
+        AdaptiveBasis(1, get_family("bspline_mother", 1), 1, 0.1, None)
