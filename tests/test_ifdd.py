@@ -12,10 +12,11 @@ from sb3_mawb.adaptation import IFDDBasis, make_adaptive_basis
 
 def tile_of(basis: IFDDBasis, dim: int, k: int) -> int:
     """The one-dimensional tile ``k`` of dimension ``dim``."""
-    return next(
-        int(t) for t in basis.function_ids()
-        if len(basis.tiles.atoms_of(int(t))) == 1 and basis.atoms.key_of(basis.tiles.atoms_of(int(t))[0])[::3] == (dim, k)
-    )  # fmt: skip
+    for t in basis.function_ids():
+        key = basis.tiles.atoms_of(int(t))
+        if len(key) == 1 and basis.atoms.key_of(key[0])[::3] == (dim, k):
+            return int(t)
+    raise AssertionError(f"no tile {k} in dimension {dim}")
 
 
 def test_ifdd_plus_relevance_and_discovery_on_a_hand_sequence() -> None:
