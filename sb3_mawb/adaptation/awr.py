@@ -53,7 +53,7 @@ class AWR:
         self.child_start = -np.ones(cap, dtype=np.int64)
         self.child_stats = np.zeros((64, WIDTH))
         self.child_n = 0
-        for t in basis.tiles.live_ids():
+        for t in basis.store.live_ids():
             self.on_new_tile(int(t), -1, -1, -1)
 
     def on_capacity(self, capacity: int) -> None:
@@ -70,7 +70,7 @@ class AWR:
         """Give ``tile`` zero statistics and a zeroed block of child statistics; a split child (``parent >= 0``)
         keeps the relevance and count it gathered as a candidate (O = 0, SPEC section 7)."""
         self.on_capacity(self.basis.capacity)
-        length = int(self.basis.tiles.length[tile]) * self.mask_len
+        length = int(self.basis.store.length[tile]) * self.mask_len
         if self.child_n + length > self.child_stats.shape[0]:
             grown = np.zeros((max(self.child_n + length, 2 * self.child_stats.shape[0]), WIDTH))
             grown[: self.child_n] = self.child_stats[: self.child_n]
@@ -89,7 +89,7 @@ class AWR:
     ) -> np.ndarray:  # fmt: skip
         """Update the measures of the active functions and their children; do at most one split (algorithm 2)."""
         b = self.basis
-        at, ti, f = b.atoms, b.tiles, b.family_table
+        at, ti, f = b.atoms, b.store, b.family_table
         best, score = _awr_update(
             s, idx, val, n, delta, self.decay, self.variant, b.max_scale, at.binary, f.ints, f.floats, f.tables,
             f.lengths, at.dim, at.scale, at.res, at.k, at.c, ti.start, ti.length, ti.omega, ti.pool, self.stats,
@@ -105,19 +105,19 @@ class AWR:
     def child_relevance(self, tile: int, slot: int, t: int) -> float:
         """The relevance (in the chosen variant) of child ``t`` of ``tile`` in the dimension of atom ``slot``."""
         b = self.basis
-        a = b.tiles.atoms_of(tile)[slot]
+        a = b.store.atoms_of(tile)[slot]
         dim, fam, scale, k = b.atoms.key_of(a)
         sup = b.family.support
         length = support_length(sup[0], sup[1], b.atoms.resolution(fam, scale + 1), 2 * k + t)
         own = float(b.atoms.length[a])
-        omega = float(b.tiles.omega[tile]) / own * length if own > 0 else 0.0
+        omega = float(b.store.omega[tile]) / own * length if own > 0 else 0.0
         row = self.child_stats[self.child_start[tile] + slot * self.mask_len + t]
         return float(read_measure(row[COL_T], row[COL_S], row[COL_N], omega, self.variant, self.decay))
 
     def split_dimension(self, tile: int) -> int:
         """The slot (atom index) whose children have the largest mean ``|rho|``, or -1 if none is > 0."""
         b = self.basis
-        key = b.tiles.atoms_of(tile)
+        key = b.store.atoms_of(tile)
         best, best_mean = -1, 0.0
         for slot, a in enumerate(key):
             if b.atoms.scale[a] >= b.max_scale:
@@ -129,7 +129,7 @@ class AWR:
 
     def score(self, tile: int) -> float:
         """``O - |rho|`` of basis function ``tile`` in the chosen variant."""
-        omega = float(self.basis.tiles.omega[tile])
+        omega = float(self.basis.store.omega[tile])
         row = self.stats[tile]
         o = read_measure(row[WIDTH], row[WIDTH + 1], row[WIDTH + 2], omega, self.variant, self.decay)
         r = read_measure(row[0], row[1], row[2], omega, self.variant, self.decay)
@@ -137,7 +137,7 @@ class AWR:
 
     def get_state(self) -> dict[str, Any]:
         """Statistics as arrays."""
-        n = self.basis.tiles.n
+        n = self.basis.store.n
         return {
             "stats": self.stats[:n].copy(),
             "child_start": self.child_start[:n].copy(),

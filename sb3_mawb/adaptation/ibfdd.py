@@ -107,7 +107,7 @@ class IBFDD:
             if any(int(b.atoms.dim[a]) in dims for a in p):
                 continue
             new = self.candidates.canonical(key + p)
-            if new in self.candidates or b.tiles.find(new) >= 0:
+            if new in self.candidates or b.store.find(new) >= 0:
                 continue
             self._add_candidate(new)
         self.added.append(key)

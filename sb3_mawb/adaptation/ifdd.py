@@ -63,10 +63,10 @@ class IFDDBasis(GrowingBasis):
         if self._raw_idx.shape[0] < self.capacity:
             self._raw_idx = np.zeros(self.capacity, dtype=np.int64)
             self._raw_val = np.zeros(self.capacity)
-        n_raw = self.tiles.collect(n_act, self._raw_idx, self._raw_val)
+        n_raw = self.store.collect(n_act, self._raw_idx, self._raw_val)
         if self._claim.shape[0] < self.atoms.n:
             self._claim = np.zeros(2 * self.atoms.n, dtype=np.int64)
-        at, ti = self.atoms, self.tiles
+        at, ti = self.atoms, self.store
         return _sparsify(self._raw_idx, n_raw, ti.length, ti.start, ti.pool, self._claim, at.query_id, idx, val)
 
     def relevance(self, row: int) -> float:
@@ -85,11 +85,11 @@ class IFDDBasis(GrowingBasis):
         found: list[tuple[tuple[int, ...], int, int]] = []
         for x in range(n):
             g = int(idx[x])
-            key_g = self.tiles.atoms_of(g)
+            key_g = self.store.atoms_of(g)
             for y in range(x + 1, n):
                 h = int(idx[y])
-                key = self.tiles.canonical(key_g + self.tiles.atoms_of(h))
-                if self.tiles.find(key) >= 0:
+                key = self.store.canonical(key_g + self.store.atoms_of(h))
+                if self.store.find(key) >= 0:
                     continue
                 row = self.candidate_rows.get(key)
                 if row is None:

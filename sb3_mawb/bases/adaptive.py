@@ -396,25 +396,25 @@ class GrowingBasis(Basis):
         self.family_table = FamilyTable([family])
         base = family.base_resolution if base_resolution is None else int(base_resolution)
         self.atoms = AtomTable(self.family_table, [base], binary)
-        self.tiles = TileSet(self.atoms)
+        self.store = TileSet(self.atoms)
         self.initial_atoms: list[int] = []
         for d in range(self.n_dims):
             for k in family.translations(self.atoms.resolution(0, self.scale)):
                 a = self.atoms.atom(d, 0, self.scale, int(k))
                 self.initial_atoms.append(a)
-                self.tiles.add((a,))
+                self.store.add((a,))
         self.adapting = True
         self.version = 0
         self.n_splits = 0
         self.n_conjunctions = 0
         self.full_warned = False
-        self._capacity = max(1024, 2 * self.tiles.n)
+        self._capacity = max(1024, 2 * self.store.n)
         self._shrink = np.ones(self._capacity)
 
     @property
     def n_basis(self) -> int:
         """The number of live basis functions."""
-        return self.tiles.n_alive
+        return self.store.n_alive
 
     @property
     def capacity(self) -> int:
@@ -438,18 +438,36 @@ class GrowingBasis(Basis):
 
     def function_ids(self) -> np.ndarray:
         """The live ids."""
-        return self.tiles.live_ids()
+        return self.store.live_ids()
 
     def active_into(self, s: np.ndarray, idx: np.ndarray, val: np.ndarray) -> int:
         """Ids and values of the live tiles nonzero at ``s`` (see :class:`Basis`), from the active index."""
         n_act = self.atoms.stamp_state(s)
-        n = self.tiles.collect(n_act, idx, val)
+        n = self.store.collect(n_act, idx, val)
         if n > idx.shape[0]:
             raise RuntimeError(
                 f"{n} functions are active but the buffer holds {idx.shape[0]}; size buffers by basis.max_active "
                 f"({self.max_active}) after the basis grows."
             )
         return n
+
+    def tiles(self) -> dict[str, np.ndarray]:
+        """What each live function covers, in the order of :meth:`function_ids` (see :meth:`Basis.tiles`): ``lo``,
+        ``hi`` ``(n_basis, D)`` (support inside the cube; the whole interval along dimensions it does not depend
+        on), ``scale`` (its finest scale) and ``n_factors`` (the number of dimensions it depends on)."""
+        ids = self.function_ids()
+        lo, hi = np.zeros((len(ids), self.n_dims)), np.ones((len(ids), self.n_dims))
+        scale = np.zeros(len(ids), dtype=np.int64)
+        n_factors = np.zeros(len(ids), dtype=np.int64)
+        a_sup, b_sup = self.family.support
+        for row, t in enumerate(ids):
+            key = self.store.atoms_of(int(t))
+            n_factors[row] = len(key)
+            for a in key:
+                d, r, k = int(self.atoms.dim[a]), int(self.atoms.res[a]), int(self.atoms.k[a])
+                lo[row, d], hi[row, d] = max(0.0, (k + a_sup) / r), min(1.0, (k + b_sup) / r)
+                scale[row] = max(scale[row], int(self.atoms.scale[a]))
+        return {"lo": lo, "hi": hi, "scale": scale, "n_factors": n_factors}
 
     def can_grow(self, n_new: int) -> bool:
         """Whether ``n_new`` more functions fit under ``max_basis_size``; warns once when they do not."""
@@ -467,8 +485,8 @@ class GrowingBasis(Basis):
 
     def reserve(self, weights: np.ndarray, traces: TraceLike | None) -> np.ndarray:
         """Grow the capacity (doubling) so every issued id has a weight row; return the (maybe new) weights."""
-        if self.tiles.n > self._capacity:
-            while self._capacity < self.tiles.n:
+        if self.store.n > self._capacity:
+            while self._capacity < self.store.n:
                 self._capacity *= 2
             self._shrink = np.ones(self._capacity)
             self.on_capacity(self._capacity)
@@ -493,7 +511,7 @@ class GrowingBasis(Basis):
 
         :return: the (maybe reallocated) weights and the new id.
         """
-        t = self.tiles.add(key)
+        t = self.store.add(key)
         weights = self.reserve(weights, traces)
         weights[t] = weight
         self.version += 1
@@ -503,7 +521,7 @@ class GrowingBasis(Basis):
     def children(self, tile: int, slot: int) -> list[tuple[int, tuple[int, ...], float]]:
         """The children of ``tile`` split in the dimension of atom ``slot`` (eq. 5.1): ``(t, key, factor)`` with
         ``factor = h_t c_j / c_{j+1}``, only children that meet the unit cube (the rest vanish on it)."""
-        key = self.tiles.atoms_of(tile)
+        key = self.store.atoms_of(tile)
         a = key[slot]
         dim, fam, scale, k = self.atoms.key_of(a)
         mask = self.family.mask
@@ -530,18 +548,18 @@ class GrowingBasis(Basis):
         """
         parent_w = weights[tile].copy()
         for t, key, factor in self.children(tile, slot):
-            existing = self.tiles.find(key)
+            existing = self.store.find(key)
             if existing >= 0:
                 weights[existing] += factor * parent_w
                 continue
-            c = self.tiles.add(key)
+            c = self.store.add(key)
             weights = self.reserve(weights, traces)
             weights[c] = factor * parent_w
             self.on_new_tile(c, tile, slot, t)
         weights[tile] = 0.0
         if traces is not None:
             traces.drop_function(tile)
-        self.tiles.remove(tile)
+        self.store.remove(tile)
         self.n_splits += 1
         self.version += 1
         return weights
@@ -549,7 +567,7 @@ class GrowingBasis(Basis):
     def get_state(self) -> dict[str, Any]:
         """Atoms, tiles, counters (and subclasses' statistics) as arrays and numbers."""
         state: dict[str, Any] = {f"atoms.{k}": v for k, v in self.atoms.get_state().items()}
-        state.update({f"tiles.{k}": v for k, v in self.tiles.get_state().items()})
+        state.update({f"store.{k}": v for k, v in self.store.get_state().items()})
         state.update(
             version=self.version, n_splits=self.n_splits, n_conjunctions=self.n_conjunctions,
             capacity=self._capacity, adapting=int(self.adapting), full_warned=int(self.full_warned),
@@ -560,7 +578,7 @@ class GrowingBasis(Basis):
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`get_state` returned (the basis must be built from the same keywords)."""
         self.atoms.set_state({k[6:]: v for k, v in state.items() if k.startswith("atoms.")})
-        self.tiles.set_state({k[6:]: v for k, v in state.items() if k.startswith("tiles.")})
+        self.store.set_state({k[6:]: v for k, v in state.items() if k.startswith("store.")})
         self.version = int(state["version"])
         self.n_splits = int(state["n_splits"])
         self.n_conjunctions = int(state["n_conjunctions"])

@@ -86,3 +86,29 @@ class Basis(ABC):
         """Restore what :meth:`get_state` returned."""
         if state:
             raise ValueError(f"{type(self).__name__} is fixed and takes no saved state, got keys {sorted(state)}.")
+
+
+class FixedBasis(Basis):
+    """A basis whose functions never change: ids ``0 .. n_basis - 1``, all in use.
+
+    :param n_dims: D.
+    :param n_basis: the number of functions.
+    :param max_active: the most functions nonzero at one state.
+    :param shrink: per-function step-size divisors (default ones).
+    """
+
+    def __init__(self, n_dims: int, n_basis: int, max_active: int, shrink: np.ndarray | None = None) -> None:
+        self.n_dims = int(n_dims)
+        self._n_basis = int(n_basis)
+        self.max_active = int(max_active)
+        self._shrink = np.ones(self._n_basis) if shrink is None else np.asarray(shrink, dtype=np.float64)
+
+    @property
+    def n_basis(self) -> int:
+        """The number of functions."""
+        return self._n_basis
+
+    @property
+    def shrink(self) -> np.ndarray:
+        """Per-function step-size divisors."""
+        return self._shrink

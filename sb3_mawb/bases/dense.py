@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 from numba import njit
 
-from sb3_mawb.bases.base import Basis
+from sb3_mawb.bases.base import FixedBasis
 
 
 def _grid(n_dims: int, n_per_dim: int) -> np.ndarray:
@@ -15,24 +15,11 @@ def _grid(n_dims: int, n_per_dim: int) -> np.ndarray:
     return np.asarray(list(itertools.product(range(n_per_dim), repeat=n_dims)), dtype=np.float64).reshape(-1, n_dims)
 
 
-class DenseBasis(Basis):
+class DenseBasis(FixedBasis):
     """A basis whose functions are all evaluated at every state (no compact support)."""
 
     def __init__(self, n_dims: int, n_basis: int, shrink: np.ndarray | None = None) -> None:
-        self.n_dims = int(n_dims)
-        self._n_basis = int(n_basis)
-        self.max_active = self._n_basis
-        self._shrink = np.ones(n_basis) if shrink is None else np.asarray(shrink, dtype=np.float64)
-
-    @property
-    def n_basis(self) -> int:
-        """The number of functions."""
-        return self._n_basis
-
-    @property
-    def shrink(self) -> np.ndarray:
-        """Per-function step-size divisors."""
-        return self._shrink
+        super().__init__(n_dims, n_basis, n_basis, shrink)
 
 
 class FourierBasis(DenseBasis):

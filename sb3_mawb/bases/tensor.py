@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from sb3_mawb.bases.atoms import FamilyTable, active_translations, atom_value
-from sb3_mawb.bases.base import Basis
+from sb3_mawb.bases.base import FixedBasis
 from sb3_mawb.wavelets import KIND_PERIODIC, Family
 
 
@@ -41,7 +41,7 @@ class Factor:
         return Factor(family, int(resolution), float(shift), ks)
 
 
-class TensorBasis(Basis):
+class TensorBasis(FixedBasis):
     """A union of tensor-product blocks over ``[0, 1]^D`` (eq. 3.x tilings of section 3.3.1).
 
     Block ``b`` holds every product ``prod_d c_d f_d(r_d (s_d + shift_d) - k_d)`` over its factors' translations;
@@ -56,7 +56,6 @@ class TensorBasis(Basis):
     def __init__(self, n_dims: int, blocks: list[list[Factor]], shrink: np.ndarray | None = None) -> None:
         if not blocks:
             raise ValueError("A tensor basis needs at least one block.")
-        self.n_dims = int(n_dims)
         families: list[Family] = []
         for block in blocks:
             if len(block) != n_dims:
@@ -99,21 +98,9 @@ class TensorBasis(Basis):
                     active *= min(len(ks), int(math.ceil(f.family.support[1] - f.family.support[0])) + 1)
             total += stride
             max_active += active
-        self._n_basis = total
-        self.max_active = max_active
+        super().__init__(n_dims, total, max_active, shrink)
         self._scratch_k = np.zeros((n_dims, width), dtype=np.int64)
         self._scratch_v = np.zeros((n_dims, width), dtype=np.float64)
-        self._shrink = np.ones(total) if shrink is None else np.asarray(shrink, dtype=np.float64)
-
-    @property
-    def n_basis(self) -> int:
-        """The number of tiles, ``sum over blocks of prod_d (number of translations)``."""
-        return self._n_basis
-
-    @property
-    def shrink(self) -> np.ndarray:
-        """Per-function step-size divisors (ones)."""
-        return self._shrink
 
     def tiles(self) -> dict[str, np.ndarray]:
         """Supports, scales and factor counts of every tile, in id order (see :meth:`Basis.tiles`)."""

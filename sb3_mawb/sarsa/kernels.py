@@ -72,20 +72,24 @@ def clear_traces(tr_ids, tr_actions, pos, count):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def remove_entry(tr_ids, tr_actions, tr_values, pos, count, p):  # pragma: no cover - compiled
+    """Remove trace entry ``p``, moving the last entry into its place so the list stays compact."""
+    last = count[0] - 1
+    pos[tr_ids[p], tr_actions[p]] = -1
+    if p != last:
+        tr_ids[p] = tr_ids[last]
+        tr_actions[p] = tr_actions[last]
+        tr_values[p] = tr_values[last]
+        pos[tr_ids[p], tr_actions[p]] = p
+    count[0] = last
+
+
+@njit(cache=True)
 def drop_traces_of(tr_ids, tr_actions, tr_values, pos, count, function_id):  # pragma: no cover - compiled
-    """Remove the entries of ``function_id`` (every action), keeping the list compact."""
+    """Remove the entries of ``function_id`` (every action)."""
     for a in range(pos.shape[1]):
-        p = pos[function_id, a]
-        if p < 0:
-            continue
-        last = count[0] - 1
-        pos[function_id, a] = -1
-        if p != last:
-            tr_ids[p] = tr_ids[last]
-            tr_actions[p] = tr_actions[last]
-            tr_values[p] = tr_values[last]
-            pos[tr_ids[p], tr_actions[p]] = p
-        count[0] = last
+        if pos[function_id, a] >= 0:
+            remove_entry(tr_ids, tr_actions, tr_values, pos, count, pos[function_id, a])
 
 
 @njit(cache=True)
@@ -187,14 +191,7 @@ def sarsa_step(
         weights[i, tr_actions[p]] += step / shrink[i] * tr_values[p]
         tr_values[p] *= decay
         if abs(tr_values[p]) < threshold:
-            last = count[0] - 1
-            pos[i, tr_actions[p]] = -1
-            if p != last:
-                tr_ids[p] = tr_ids[last]
-                tr_actions[p] = tr_actions[last]
-                tr_values[p] = tr_values[last]
-                pos[tr_ids[p], tr_actions[p]] = p
-            count[0] = last
+            remove_entry(tr_ids, tr_actions, tr_values, pos, count, p)
         else:
             p += 1
     if end_episode:

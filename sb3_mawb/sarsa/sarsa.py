@@ -303,6 +303,8 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
             reward = float(rewards[0])
             if dones[0]:
                 info = infos[0]
+                if not np.all(np.isfinite(new_obs[0])):  # the reset observation: refuse it before any update
+                    self._ext.scaler.check(new_obs[0], f"at step {self.num_timesteps} (after the reset)")
                 if info.get("TimeLimit.truncated", False) and "terminal_observation" in info:
                     n1 = self._features(np.asarray(info["terminal_observation"]), st.s1, st.idx1, st.val1)
                     a1 = self._select(st.idx1, st.val1, n1)
