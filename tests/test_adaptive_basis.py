@@ -18,9 +18,9 @@ from sb3_mawb.wavelets import get_family
 def brute_force(basis: GrowingBasis, s: np.ndarray) -> dict[int, float]:
     """Every live tile evaluated directly from its family: ``prod_d c f(r s_d - k)``, the nonzero ones."""
     out = {}
-    for t in basis.tiles.live_ids():
+    for t in basis.store.live_ids():
         v = 1.0
-        for a in basis.tiles.atoms_of(int(t)):
+        for a in basis.store.atoms_of(int(t)):
             dim, _, scale, k = basis.atoms.key_of(a)
             r = basis.atoms.resolution(0, scale)
             v *= basis.family.atom(s[dim], r, k)[()]
@@ -45,11 +45,11 @@ def test_split_leaves_q_unchanged_in_1d_tiles_and_conjunctions(order: int) -> No
     basis = grown_basis(order)
     traces = TraceStore(basis.capacity, 3)
     weights = rng.normal(size=(basis.capacity, 3))
-    weights[basis.tiles.n :] = 0.0
+    weights[basis.store.n :] = 0.0
     # a conjunction (weight nonzero here, to test the split of a multi-dimensional tile)
     cand = int(basis.ibfdd.candidates.live_ids()[0])
     weights = basis.ibfdd.add(cand, weights, traces)
-    conj = basis.tiles.n - 1
+    conj = basis.store.n - 1
     weights[conj] = rng.normal(size=3)
     states = rng.random((1000, 2))
     before = q_of(basis, weights, states)
@@ -61,20 +61,20 @@ def test_split_leaves_q_unchanged_in_1d_tiles_and_conjunctions(order: int) -> No
     after = q_of(basis, weights, states)
     assert np.max(np.abs(after - before)) <= 1e-9
     assert basis.n_splits == 3
-    assert not basis.tiles.alive[0] and not weights[0].any()
+    assert not basis.store.alive[0] and not weights[0].any()
 
 
 @pytest.mark.parametrize("order", [0, 2])
 def test_splitting_neighbours_merges_shared_children(order: int) -> None:
     basis = grown_basis(order, n_dims=1)
     weights = np.zeros((basis.capacity, 2))
-    weights[: basis.tiles.n] = np.arange(basis.tiles.n * 2).reshape(-1, 2) + 1.0
+    weights[: basis.store.n] = np.arange(basis.store.n * 2).reshape(-1, 2) + 1.0
     states = np.random.default_rng(1).random((1000, 1))
     before = q_of(basis, weights, states)
     n0 = basis.n_basis
     weights = basis.split(0, 0, weights, None)
     weights = basis.split(1, 0, weights, None)
-    keys = [basis.tiles.atoms_of(int(t)) for t in basis.function_ids()]
+    keys = [basis.store.atoms_of(int(t)) for t in basis.function_ids()]
     assert len(keys) == len(set(keys))
     # order n: each split gives n + 2 children (those meeting the cube); neighbours k, k+1 share n children at 2k+2..
     fam = basis.family
@@ -89,10 +89,10 @@ def test_split_child_weights_follow_the_mask() -> None:
     """Order 1 at scale 1: splitting ``k = 0`` gives children ``2k + t`` with ``w h_t / sqrt(2)``, h = (1/2, 1, 1/2)."""
     basis = grown_basis(1, n_dims=1)
     weights = np.zeros((basis.capacity, 1))
-    tile = [t for t in basis.function_ids() if basis.atoms.key_of(basis.tiles.atoms_of(int(t))[0])[3] == 0][0]
+    tile = [t for t in basis.function_ids() if basis.atoms.key_of(basis.store.atoms_of(int(t))[0])[3] == 0][0]
     weights[tile] = 2.0
     weights = basis.split(int(tile), 0, weights, None)
-    got = {basis.atoms.key_of(basis.tiles.atoms_of(int(t))[0])[3]: weights[t, 0] for t in basis.function_ids()}
+    got = {basis.atoms.key_of(basis.store.atoms_of(int(t))[0])[3]: weights[t, 0] for t in basis.function_ids()}
     assert got[0] == pytest.approx(0.5 * 2 / math.sqrt(2))
     assert got[1] == pytest.approx(1.0 * 2 / math.sqrt(2))
     assert got[2] == pytest.approx(0.5 * 2 / math.sqrt(2))
@@ -102,7 +102,7 @@ def test_conjunction_leaves_q_unchanged_and_is_not_duplicated() -> None:
     rng = np.random.default_rng(3)
     basis = grown_basis(2, n_dims=3)
     weights = np.zeros((basis.capacity, 2))
-    weights[: basis.tiles.n] = rng.normal(size=(basis.tiles.n, 2))
+    weights[: basis.store.n] = rng.normal(size=(basis.store.n, 2))
     states = rng.random((1000, 3))
     before = q_of(basis, weights, states)
     n_cand = basis.n_candidates
@@ -110,11 +110,11 @@ def test_conjunction_leaves_q_unchanged_and_is_not_duplicated() -> None:
     key = basis.ibfdd.candidates.atoms_of(cand)
     weights = basis.ibfdd.add(cand, weights, None)
     assert np.max(np.abs(q_of(basis, weights, states) - before)) <= 1e-12
-    assert basis.tiles.find(key) >= 0 and key not in basis.ibfdd.candidates
+    assert basis.store.find(key) >= 0 and key not in basis.ibfdd.candidates
     # IBFDD: the new conjunction times every initial atom of the third dimension (4 at scale 1, order 2)
     assert basis.n_candidates == n_cand - 1 + 4
     with pytest.raises(ValueError, match="already exists"):
-        basis.tiles.add(key)
+        basis.store.add(key)
 
 
 @settings(max_examples=25, deadline=None)
@@ -129,7 +129,7 @@ def test_active_index_matches_brute_force(seed: int, order: int, n_ops: int) -> 
             weights = basis.ibfdd.add(int(rng.choice(live)), weights, None)
         else:
             tile = int(rng.choice(basis.function_ids()))
-            key = basis.tiles.atoms_of(tile)
+            key = basis.store.atoms_of(tile)
             slot = int(rng.integers(len(key)))
             if basis.atoms.scale[key[slot]] < 4:
                 weights = basis.split(tile, slot, weights, None)

@@ -26,8 +26,8 @@ def test_save_load_mid_adaptation(name: str, tmp_path) -> None:
     loaded = AdaptiveLinearSarsa.load(tmp_path / "m")
     b2 = loaded.policy.features_extractor.basis
     assert b2.n_basis == basis.n_basis and b2.version == basis.version and b2.n_candidates == basis.n_candidates
-    keys = {basis.tiles.atoms_of(int(t)) for t in basis.function_ids()}
-    assert {b2.tiles.atoms_of(int(t)) for t in b2.function_ids()} == keys
+    keys = {basis.store.atoms_of(int(t)) for t in basis.function_ids()}
+    assert {b2.store.atoms_of(int(t)) for t in b2.function_ids()} == keys
     s1, s2 = basis.get_state(), b2.get_state()
     assert s1.keys() == s2.keys()
     for k in s1:

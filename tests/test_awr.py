@@ -44,8 +44,8 @@ def test_theorem_4_1_relevance_converges_to_the_inner_product_on_the_cube() -> N
     a0 = next(a for a in basis.initial_atoms if basis.atoms.key_of(a) == (0, 0, 1, -2))
     a1 = next(a for a in basis.initial_atoms if basis.atoms.key_of(a) == (1, 0, 1, 1))
     weights = np.zeros((basis.capacity, 1))
-    weights, tile = basis.add_tile(basis.tiles.canonical((a0, a1)), np.zeros(1), weights, None)
-    assert basis.tiles.omega[tile] == pytest.approx(0.25)
+    weights, tile = basis.add_tile(basis.store.canonical((a0, a1)), np.zeros(1), weights, None)
+    assert basis.store.omega[tile] == pytest.approx(0.25)
     assert len(ids) == 8
 
     def g(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -56,7 +56,7 @@ def test_theorem_4_1_relevance_converges_to_the_inner_product_on_the_cube() -> N
         idx, val = basis.active(s)
         basis.awr.step(s, idx, val, len(idx), float(g(s[0], s[1])), weights, None)
     got = basis.awr.stats[tile, RHO * WIDTH : RHO * WIDTH + 3]
-    rho = read_measure(got[0], got[1], got[2], basis.tiles.omega[tile], 0, 0.99)
+    rho = read_measure(got[0], got[1], got[2], basis.store.omega[tile], 0, 0.99)
 
     def phi(y: float, x: float) -> float:
         return float(family.atom(x, 2, -2) * family.atom(y, 2, 1))
@@ -71,8 +71,8 @@ def test_awr_splits_the_function_with_largest_observed_error_minus_relevance() -
     observed error stays while the relevance cancels: that tile is split, in dimension 0, and Q is unchanged."""
     basis = AdaptiveBasis(2, get_family("bspline", 0), 1, 0.3, None, relevance="plain")
     weights = np.zeros((basis.capacity, 1))
-    weights[: basis.tiles.n, 0] = np.arange(1, basis.tiles.n + 1)
-    target = next(t for t in basis.function_ids() if basis.atoms.key_of(basis.tiles.atoms_of(int(t))[0])[::3] == (0, 0))
+    weights[: basis.store.n, 0] = np.arange(1, basis.store.n + 1)
+    target = next(t for t in basis.function_ids() if basis.atoms.key_of(basis.store.atoms_of(int(t))[0])[::3] == (0, 0))
     rng = np.random.default_rng(1)
     states = rng.random((400, 2))
     q_before = np.array([weights[i, 0] @ v for i, v in (basis.active(s) for s in states)])
@@ -85,14 +85,14 @@ def test_awr_splits_the_function_with_largest_observed_error_minus_relevance() -
         if basis.n_splits > n_split:
             split_at = step
             break
-    assert split_at is not None and not basis.tiles.alive[target]
+    assert split_at is not None and not basis.store.alive[target]
     # the children are the two halves [0, 1/4), [1/4, 1/2) of x0 at scale 2
-    new = [basis.atoms.key_of(basis.tiles.atoms_of(int(t))[0]) for t in basis.function_ids()]
+    new = [basis.atoms.key_of(basis.store.atoms_of(int(t))[0]) for t in basis.function_ids()]
     assert (0, 0, 2, 0) in new and (0, 0, 2, 1) in new
     q_after = np.array([weights[i, 0] @ v for i, v in (basis.active(s) for s in states)])
     assert np.max(np.abs(q_after - q_before)) <= 1e-9
     # a new child starts with O = 0 and the relevance (all delta = +1 on it) it gathered as a candidate
-    child = [t for t in basis.function_ids() if basis.atoms.key_of(basis.tiles.atoms_of(int(t))[0]) == (0, 0, 2, 0)]
+    child = [t for t in basis.function_ids() if basis.atoms.key_of(basis.store.atoms_of(int(t))[0]) == (0, 0, 2, 0)]
     row = basis.awr.stats[child[0]]
     assert row[OBSERVED * WIDTH] == 0.0 and row[RHO * WIDTH] > 0
 

@@ -21,7 +21,7 @@ def test_ibfdd_adds_the_single_most_relevant_candidate_with_weight_zero() -> Non
     has the largest relevance; plain relevance ``||Omega|| mean(delta phi) = 1/4 * 2`` = 0.5 there."""
     basis = AdaptiveBasis(2, get_family("bspline", 0), 1, None, 0.45, relevance="plain")
     weights = np.zeros((basis.capacity, 1))
-    weights[: basis.tiles.n, 0] = 1.0
+    weights[: basis.store.n, 0] = 1.0
     rng = np.random.default_rng(0)
     added_at = None
     for step, s in enumerate(rng.random((400, 2))):
@@ -32,8 +32,8 @@ def test_ibfdd_adds_the_single_most_relevant_candidate_with_weight_zero() -> Non
             added_at = step
             break
     assert added_at is not None and basis.n_conjunctions == 1 and basis.n_basis == 5
-    conj = basis.tiles.n - 1
-    keys = [basis.atoms.key_of(a) for a in basis.tiles.atoms_of(conj)]
+    conj = basis.store.n - 1
+    keys = [basis.atoms.key_of(a) for a in basis.store.atoms_of(conj)]
     assert keys == [(0, 0, 1, 1), (1, 0, 1, 1)]
     assert weights[conj, 0] == 0.0
     # its relevance while a candidate: 2 (phi = 2 on the quarter) times omega 1/4 = 0.5 >= 0.45; every active
@@ -52,7 +52,7 @@ def test_mawb_partners_are_initial_atoms_only_and_ibfdd_also_pairs_conjunctions(
             c = next(int(c) for c in ib.candidates.live_ids()
                      if [int(basis.atoms.dim[a]) for a in ib.candidates.atoms_of(int(c))] == list(dims))  # fmt: skip
             weights = ib.add(c, weights, None)
-        four = basis.tiles.canonical(tuple(basis.initial_atoms))
+        four = basis.store.canonical(tuple(basis.initial_atoms))
         # only IBFDD forms conjunction x conjunction: (0,1) x (2,3)
         assert (four in ib.candidates) is (not partners_only)
 
@@ -70,4 +70,4 @@ def test_mawb_learns_and_grows_on_mountain_car() -> None:
     assert basis.n_splits > 0 and basis.n_conjunctions > 0
     assert 55 <= basis.n_basis <= 60
     live = basis.function_ids()
-    assert not np.any(model.policy.features_extractor.weights[np.setdiff1d(np.arange(basis.tiles.n), live)])
+    assert not np.any(model.policy.features_extractor.weights[np.setdiff1d(np.arange(basis.store.n), live)])

@@ -13,7 +13,7 @@ from sb3_mawb.adaptation import IFDDBasis, make_adaptive_basis
 def tile_of(basis: IFDDBasis, dim: int, k: int) -> int:
     """The one-dimensional tile ``k`` of dimension ``dim``."""
     for t in basis.function_ids():
-        key = basis.tiles.atoms_of(int(t))
+        key = basis.store.atoms_of(int(t))
         if len(key) == 1 and basis.atoms.key_of(key[0])[::3] == (dim, k):
             return int(t)
     raise AssertionError(f"no tile {k} in dimension {dim}")
@@ -27,7 +27,7 @@ def test_ifdd_plus_relevance_and_discovery_on_a_hand_sequence() -> None:
     s = np.array([0.3, 0.6])  # tile 1 of dim 0, tile 2 of dim 1
     idx, val = basis.active(s)
     assert sorted(idx.tolist()) == sorted([g, h]) and val.tolist() == [1.0, 1.0]
-    key = basis.tiles.canonical(basis.tiles.atoms_of(g) + basis.tiles.atoms_of(h))
+    key = basis.store.canonical(basis.store.atoms_of(g) + basis.store.atoms_of(h))
     # |sum delta| / sqrt(T): 1.5/1, 2.5/sqrt(2) = 1.77, then 4.5/sqrt(3) = 2.598 >= 2 -> added at the third step
     for delta, want in ((1.5, 1.5), (1.0, 2.5 / math.sqrt(2))):
         weights = basis.adapt(s, idx, val, len(idx), delta, weights, None)
@@ -35,7 +35,7 @@ def test_ifdd_plus_relevance_and_discovery_on_a_hand_sequence() -> None:
         assert basis.n_basis == 8
     weights = basis.adapt(s, idx, val, len(idx), 2.0, weights, None)
     assert basis.n_basis == 9 and basis.n_conjunctions == 1 and key not in basis.candidate_rows
-    conj = basis.tiles.find(key)
+    conj = basis.store.find(key)
     np.testing.assert_array_equal(weights[conj], [1.5, 1.0])  # w_g + w_h per action
     # sparsification: where the conjunction is active, its parents are not
     idx, val = basis.active(s)
@@ -67,12 +67,12 @@ def test_sparsification_prefers_larger_then_newer_conjunctions() -> None:
     assert basis.n_conjunctions == 3
     idx, _ = basis.active(s)
     # the newest pair claims its two atoms; the remaining one-dimensional tile is active alone
-    sizes = sorted(len(basis.tiles.atoms_of(int(t))) for t in idx)
+    sizes = sorted(len(basis.store.atoms_of(int(t))) for t in idx)
     assert sizes == [1, 2]
-    assert max(int(t) for t in idx) == basis.tiles.n - 1
+    assert max(int(t) for t in idx) == basis.store.n - 1
     weights = basis.adapt(s, idx, val := np.ones(len(idx)), len(idx), 1.0, weights, None)
     idx, _ = basis.active(s)
-    assert [len(basis.tiles.atoms_of(int(t))) for t in idx] == [3]
+    assert [len(basis.store.atoms_of(int(t))) for t in idx] == [3]
 
 
 def test_ifdd_rejects_wavelet_families_and_unknown_keywords() -> None:
