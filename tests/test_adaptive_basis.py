@@ -16,7 +16,8 @@ from sb3_mawb.wavelets import get_family
 
 
 def brute_force(basis: GrowingBasis, s: np.ndarray) -> dict[int, float]:
-    """Every live tile evaluated directly from its family: ``prod_d c f(r s_d - k)``, the nonzero ones."""
+    """Every live tile evaluated directly from its family: ``prod_d f(r s_d - k)`` (times the normalisers ``c``
+    when the basis gives the learner normal functions), the nonzero ones."""
     out = {}
     for t in basis.store.live_ids():
         v = 1.0
@@ -24,6 +25,8 @@ def brute_force(basis: GrowingBasis, s: np.ndarray) -> dict[int, float]:
             dim, _, scale, k = basis.atoms.key_of(a)
             r = basis.atoms.resolution(0, scale)
             v *= basis.family.atom(s[dim], r, k)[()]
+            if not basis.atoms.normalise_values:
+                v /= basis.family.normaliser(r)
         if v != 0.0:
             out[int(t)] = v
     return out
@@ -34,9 +37,9 @@ def q_of(basis: GrowingBasis, weights: np.ndarray, states: np.ndarray) -> np.nda
     return np.array([weights[idx].T @ val for idx, val in (basis.active(s) for s in states)])
 
 
-def grown_basis(order: int, n_dims: int = 2) -> AdaptiveBasis:
+def grown_basis(order: int, n_dims: int = 2, normalise_values: bool = False) -> AdaptiveBasis:
     """An AWR+IBFDD basis with no automatic growth (tolerances unreachable); growth is driven by the tests."""
-    return AdaptiveBasis(n_dims, get_family("bspline", order), 1, 1e9, 1e9)
+    return AdaptiveBasis(n_dims, get_family("bspline", order), 1, 1e9, 1e9, normalise_values=normalise_values)
 
 
 @pytest.mark.parametrize("order", [0, 1, 2, 3, 4])
@@ -85,17 +88,20 @@ def test_splitting_neighbours_merges_shared_children(order: int) -> None:
     assert np.max(np.abs(q_of(basis, weights, states) - before)) <= 1e-9
 
 
-def test_split_child_weights_follow_the_mask() -> None:
-    """Order 1 at scale 1: splitting ``k = 0`` gives children ``2k + t`` with ``w h_t / sqrt(2)``, h = (1/2, 1, 1/2)."""
-    basis = grown_basis(1, n_dims=1)
+@pytest.mark.parametrize("normalise_values", [False, True])
+def test_split_child_weights_follow_the_mask(normalise_values: bool) -> None:
+    """Order 1 at scale 1: splitting ``k = 0`` gives children ``2k + t`` with ``w h_t``, h = (1/2, 1, 1/2), or
+    ``w h_t c_1 / c_2 = w h_t / sqrt(2)`` when the learner sees normal functions."""
+    basis = grown_basis(1, n_dims=1, normalise_values=normalise_values)
+    ratio = 1 / math.sqrt(2) if normalise_values else 1.0
     weights = np.zeros((basis.capacity, 1))
     tile = [t for t in basis.function_ids() if basis.atoms.key_of(basis.store.atoms_of(int(t))[0])[3] == 0][0]
     weights[tile] = 2.0
     weights = basis.split(int(tile), 0, weights, None)
     got = {basis.atoms.key_of(basis.store.atoms_of(int(t))[0])[3]: weights[t, 0] for t in basis.function_ids()}
-    assert got[0] == pytest.approx(0.5 * 2 / math.sqrt(2))
-    assert got[1] == pytest.approx(1.0 * 2 / math.sqrt(2))
-    assert got[2] == pytest.approx(0.5 * 2 / math.sqrt(2))
+    assert got[0] == pytest.approx(0.5 * 2 * ratio)
+    assert got[1] == pytest.approx(1.0 * 2 * ratio)
+    assert got[2] == pytest.approx(0.5 * 2 * ratio)
 
 
 def test_conjunction_leaves_q_unchanged_and_is_not_duplicated() -> None:

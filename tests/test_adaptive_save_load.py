@@ -41,3 +41,23 @@ def test_save_load_mid_adaptation(name: str, tmp_path) -> None:
     version = b2.version
     loaded.learn(3000, reset_num_timesteps=False)
     assert b2.version > version  # still adapting
+
+
+def test_predict_after_the_basis_outgrew_its_first_buffers() -> None:
+    """predict sizes its buffers to the grown basis (capacity doubles past 1,024 ids)."""
+    model = AdaptiveLinearSarsa(
+        "WaveletPolicy",
+        "MountainCar-v0",
+        seed=0,
+        policy_kwargs=dict(features_extractor_kwargs=dict(basis="mawb", scale=1, split_tolerance=0.0)),
+    )
+    model.learn(3000)
+    basis = model.policy.features_extractor.basis
+    assert basis.capacity > 1024
+    obs = np.array([[-0.5, 0.0], [0.3, 0.05]])
+    q = model.policy.q_values(obs)
+    for row, o in enumerate(obs):
+        s, _ = model.policy.features_extractor.scaler.scale(o[None, :])
+        idx, val = basis.active(s[0])
+        np.testing.assert_allclose(q[row], model.policy.features_extractor.weights[idx].T @ val, rtol=1e-12)
+    assert model.predict(obs, deterministic=True)[0].tolist() == np.argmax(q, axis=1).tolist()

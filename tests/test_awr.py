@@ -100,3 +100,34 @@ def test_awr_splits_the_function_with_largest_observed_error_minus_relevance() -
 def test_awr_needs_a_refinable_family() -> None:
     with pytest.raises(ValueError, match="refinable"):
         AdaptiveBasis(1, get_family("bspline_mother", 1), 1, 0.1, None)
+
+
+def test_measures_read_normal_functions_whatever_the_learner_sees() -> None:
+    """Section 5.3: relevance and observed error are those of the normal functions, so they do not depend on
+    whether the learner's values are normalised; the values themselves differ by the tile's normaliser."""
+    rng = np.random.default_rng(7)
+    bases = [
+        AdaptiveBasis(2, get_family("bspline", 2), 1, 1e9, 1e9, initial="tensor", normalise_values=nv)
+        for nv in (False, True)
+    ]
+    weights = np.zeros((bases[0].capacity, 1))
+    for s, delta in zip(rng.random((300, 2)), rng.normal(size=300), strict=True):
+        values = []
+        for basis in bases:
+            idx, val = basis.active(s)
+            basis.adapt(s, idx, val, len(idx), float(delta), weights, None)
+            values.append(dict(zip(idx.tolist(), val.tolist(), strict=True)))
+        for t, v in values[0].items():
+            assert values[1][t] == pytest.approx(v * bases[0].store.mscale[t], rel=1e-12)
+    np.testing.assert_allclose(bases[0].awr.stats, bases[1].awr.stats, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(bases[0].ibfdd.stats, bases[1].ibfdd.stats, rtol=1e-12, atol=1e-15)
+
+
+def test_awr_starts_from_the_tensor_basis() -> None:
+    """AWR refines the fixed basis at its scale (section 5.4): (2^j + n)^D tiles, order 2 scale 1 in 2-D -> 16."""
+    from sb3_mawb.adaptation.factory import make_adaptive_basis
+
+    assert make_adaptive_basis(2, "awr", scale=1).n_basis == 16
+    assert make_adaptive_basis(3, "awr", scale=1).n_basis == 64
+    assert make_adaptive_basis(2, "mawb", scale=1).n_basis == 8
+    assert make_adaptive_basis(2, "awr", scale=1, initial_basis="atoms").n_basis == 8

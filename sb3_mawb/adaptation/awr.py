@@ -92,8 +92,8 @@ class AWR:
         at, ti, f = b.atoms, b.store, b.family_table
         best, score = _awr_update(
             s, idx, val, n, delta, self.decay, self.variant, b.max_scale, at.binary, f.ints, f.floats, f.tables,
-            f.lengths, at.dim, at.scale, at.res, at.k, at.c, ti.start, ti.length, ti.omega, ti.pool, self.stats,
-            self.child_start, self.child_stats, self.mask_len,
+            f.lengths, at.dim, at.scale, at.res, at.k, at.c, ti.start, ti.length, ti.omega, ti.mscale, ti.pool,
+            self.stats, self.child_start, self.child_stats, self.mask_len,
         )  # fmt: skip
         if best < 0 or score < self.split_tolerance:
             return weights
@@ -162,7 +162,7 @@ class AWR:
 @njit(cache=True)
 def _awr_update(
     s, idx, val, n, delta, eps, variant, max_scale, binary, fam_ints, fam_floats, fam_tables, fam_lengths,
-    a_dim, a_scale, a_res, a_k, a_c, t_start, t_len, t_omega, pool, stats, child_start, child_stats, mask_len,
+    a_dim, a_scale, a_res, a_k, a_c, t_start, t_len, t_omega, t_mscale, pool, stats, child_start, child_stats, mask_len,
 ):  # pragma: no cover - compiled  # fmt: skip
     """Measures of the active functions and their children; return the best split candidate and its score."""
     abs_delta = abs(delta)
@@ -171,7 +171,7 @@ def _awr_update(
     root2 = math.sqrt(2.0)
     for j in range(n):
         i = idx[j]
-        v = val[j]
+        v = val[j] * t_mscale[i]  # the normal function's value (section 5.3)
         update_measure(stats, i, 0, delta * v, eps)
         update_measure(stats, i, WIDTH, abs_delta * v, eps)
         update_measure(stats, i, 2 * WIDTH, abs_delta, eps)

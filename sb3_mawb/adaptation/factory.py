@@ -12,7 +12,10 @@ from sb3_mawb.wavelets import get_family
 #: the adaptive values of ``basis=``
 ADAPTIVE_KINDS = ("awr", "ifdd", "ifdd+", "ibfdd", "mawb")
 _COMMON = {"max_basis_size"}
-_WAVELET = {"family", "order", "scale", "variant", "tail_energy", "relevance", "decay", "max_scale"}
+_WAVELET = {
+    "family", "order", "scale", "variant", "tail_energy", "relevance", "decay", "max_scale", "initial_basis",
+    "normalise_values",
+}  # fmt: skip
 _ALLOWED = {
     "awr": _COMMON | _WAVELET | {"split_tolerance"},
     "ibfdd": _COMMON | _WAVELET | {"conjunction_tolerance"},
@@ -36,8 +39,12 @@ def make_adaptive_basis(n_dims: int, basis: str, **kwargs: Any) -> GrowingBasis:
         a Daubechies name), ``order`` (default 2 for B-splines), ``scale`` (default 1), ``variant``,
         ``tail_energy``, ``split_tolerance`` (default 5.0), ``conjunction_tolerance`` (default 0.2),
         ``relevance`` (``"plain"``, ``"attenuated"``, ``"decayed"``, ``"both"``; default ``"both"``), ``decay``
-        (default 0.99), ``max_basis_size`` (default None), ``max_scale`` (default 7); for IFDD ``n_tiles``
-        (default 6) and ``ifdd_threshold`` (default 1.0).
+        (default 0.99), ``max_basis_size`` (default None), ``max_scale`` (default 7), ``initial_basis``
+        (``"tensor"``, the full tensor product, for AWR, which refines the fixed basis of section 5.4;
+        ``"atoms"``, the D one-dimensional sets, for IBFDD and MAWB), ``normalise_values`` (default False: the
+        learner sees ``f(2^j s - k)``, the measures the normal functions; see
+        :class:`~sb3_mawb.bases.adaptive.GrowingBasis`); for IFDD ``n_tiles`` (default 6) and ``ifdd_threshold``
+        (default 1.0).
     """
     if basis not in _ALLOWED:
         raise ValueError(f"Unknown adaptive basis {basis!r}; valid values: {list(ADAPTIVE_KINDS)}.")
@@ -68,4 +75,5 @@ def make_adaptive_basis(n_dims: int, basis: str, **kwargs: Any) -> GrowingBasis:
     return AdaptiveBasis(
         n_dims, family, kwargs.get("scale", 1), split, conj, kwargs.get("relevance", "both"),
         kwargs.get("decay", 0.99), basis == "mawb", max_basis_size, kwargs.get("max_scale", 7),
+        kwargs.get("initial_basis", "tensor" if basis == "awr" else "atoms"), kwargs.get("normalise_values", False),
     )  # fmt: skip

@@ -86,7 +86,15 @@ class IBFDD:
         """Update the active candidates' relevance; add at most one conjunction (algorithm 5)."""
         nc = self.active_candidates(s)
         best, best_abs = _candidate_update(
-            self._idx, self._val, nc, delta, self.stats, self.candidates.omega, self.variant, self.decay
+            self._idx,
+            self._val,
+            nc,
+            delta,
+            self.stats,
+            self.candidates.omega,
+            self.candidates.mscale,
+            self.variant,
+            self.decay,
         )
         if best < 0 or best_abs < self.conjunction_tolerance or not self.basis.can_grow(1):
             return weights
@@ -144,13 +152,14 @@ class IBFDD:
 
 
 @njit(cache=True)
-def _candidate_update(idx, val, n, delta, stats, omega, variant, eps):  # pragma: no cover - compiled
-    """Add ``delta * phi`` to each active candidate's relevance; return the one with the largest ``|rho|``."""
+def _candidate_update(idx, val, n, delta, stats, omega, mscale, variant, eps):  # pragma: no cover - compiled
+    """Add ``delta * phi`` (``phi`` the normal function, section 5.3) to each active candidate's relevance; return
+    the one with the largest ``|rho|``."""
     best = -1
     best_abs = -1.0
     for j in range(n):
         c = idx[j]
-        update_measure(stats, c, 0, delta * val[j], eps)
+        update_measure(stats, c, 0, delta * val[j] * mscale[c], eps)
         r = abs(read_measure(stats[c, 0], stats[c, 1], stats[c, 2], omega[c], variant, eps))
         if r > best_abs:
             best_abs = r

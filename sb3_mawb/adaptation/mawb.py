@@ -29,6 +29,8 @@ class AdaptiveBasis(GrowingBasis):
     :param initial_partners_only: IBFDD builds new candidates from initial atoms only (MAWB).
     :param max_basis_size: the growth cap (one warning when reached).
     :param max_scale: the finest scale a split reaches.
+    :param initial: ``"atoms"`` (the D one-dimensional sets) or ``"tensor"`` (the full tensor product).
+    :param normalise_values: the learner sees normal functions (see :class:`GrowingBasis`).
     """
 
     def __init__(
@@ -43,8 +45,13 @@ class AdaptiveBasis(GrowingBasis):
         initial_partners_only: bool = False,
         max_basis_size: int | None = None,
         max_scale: int = 7,
+        initial: str = "atoms",
+        normalise_values: bool = False,
     ) -> None:
-        super().__init__(n_dims, family, scale, max_basis_size=max_basis_size, max_scale=max_scale)
+        super().__init__(
+            n_dims, family, scale, max_basis_size=max_basis_size, max_scale=max_scale, initial=initial,
+            normalise_values=normalise_values,
+        )  # fmt: skip
         self.rules: list[IBFDD | AWR] = []
         self.ibfdd: IBFDD | None = None
         self.awr: AWR | None = None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import warnings
 from typing import Any, Protocol
@@ -43,7 +44,8 @@ class AtomTable:
     """One-dimensional atoms ``c f(r s_d - k)`` with ``r = base_resolution * 2**scale``, in flat arrays.
 
     Per atom: ``dim``, ``fam``, ``scale``, ``res``, ``k`` (int64) and ``c`` (the normaliser ``sqrt(r) / norm``,
-    or 1 for binary features), ``length`` (``|support ∩ [0, 1]|``, a factor of ``||Omega||``, SPEC section 3).
+    or 1 for binary features), ``vc`` (the factor of the value the learner sees: ``c`` when values are
+    normalised, else 1), ``length`` (``|support ∩ [0, 1]|``, a factor of ``||Omega||``, SPEC section 3).
     Atoms of one (dim, family, resolution) form a *group*: a dense block of atom ids over that resolution's
     translations, so a state finds its active atoms group by group in ``O(support width)`` (SPEC section 12).
     ``stamp`` / ``value`` hold the last query: ``stamp[a] == query id`` marks atom ``a`` nonzero there.
@@ -51,13 +53,17 @@ class AtomTable:
     :param families: the families atoms are drawn from (none periodic).
     :param base_resolutions: per family, the resolution at scale 0.
     :param binary: features take the value 1 where nonzero (IFDD tiles, SPEC section 8).
+    :param normalise_values: the learner sees normal (unit L2 norm) atoms; by default it sees ``f(r s - k)``
+        itself (a partition of unity for B-splines) and only the measures use the normal atoms (section 5.3).
     """
 
     INT_FIELDS = ("dim", "fam", "scale", "res", "k", "stamp")
-    FLOAT_FIELDS = ("c", "length", "value")
+    FLOAT_FIELDS = ("c", "vc", "length", "value")
     GROUP_FIELDS = ("g_dim", "g_fam", "g_res", "g_klo", "g_width", "g_off")
 
-    def __init__(self, families: FamilyTable, base_resolutions: list[int], binary: bool = False) -> None:
+    def __init__(
+        self, families: FamilyTable, base_resolutions: list[int], binary: bool = False, normalise_values: bool = False
+    ) -> None:
         for fam in families.families:
             if fam.kind == KIND_PERIODIC:
                 raise ValueError(
@@ -67,6 +73,7 @@ class AtomTable:
         self.families = families
         self.base_resolutions = [int(r) for r in base_resolutions]
         self.binary = bool(binary)
+        self.normalise_values = bool(normalise_values)
         self.n = 0
         for name in self.INT_FIELDS:
             setattr(self, name, np.zeros(16, dtype=np.int64))
@@ -111,6 +118,7 @@ class AtomTable:
         self.active = _grown(self.active, self.n, 0)
         self.dim[a], self.fam[a], self.scale[a], self.res[a], self.k[a] = dim, fam, scale, res, k
         self.c[a] = 1.0 if self.binary else family.normaliser(res)
+        self.vc[a] = self.c[a] if self.normalise_values else 1.0
         self.length[a] = support_length(family.support[0], family.support[1], res, k)
         self.g_atoms[self.g_off[g] + off] = a
         self._atoms[key] = a
@@ -141,7 +149,7 @@ class AtomTable:
         f = self.families
         return _stamp_atoms(
             s, f.ints, f.floats, f.tables, f.lengths, self.g_dim, self.g_fam, self.g_res, self.g_klo, self.g_width,
-            self.g_off, self.g_atoms, self.n_groups, self.c, self.stamp, self.value, self.query_id, self.active,
+            self.g_off, self.g_atoms, self.n_groups, self.vc, self.stamp, self.value, self.query_id, self.active,
         )  # fmt: skip
 
     def key_of(self, a: int) -> tuple[int, int, int, int]:
@@ -151,7 +159,7 @@ class AtomTable:
     def get_state(self) -> dict[str, Any]:
         """The atoms and groups as arrays (:meth:`set_state` restores them)."""
         state: dict[str, Any] = {"n": self.n, "n_groups": self.n_groups, "g_pool_n": self.g_pool_n}
-        for name in ("dim", "fam", "scale", "res", "k", "c", "length"):
+        for name in ("dim", "fam", "scale", "res", "k", "c", "vc", "length"):
             state[name] = getattr(self, name)[: self.n].copy()
         for name in self.GROUP_FIELDS:
             state[name] = getattr(self, name)[: self.n_groups].copy()
@@ -161,7 +169,7 @@ class AtomTable:
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`get_state` returned and rebuild the lookup dictionaries."""
         self.n, self.n_groups, self.g_pool_n = int(state["n"]), int(state["n_groups"]), int(state["g_pool_n"])
-        for name in ("dim", "fam", "scale", "res", "k", "c", "length"):
+        for name in ("dim", "fam", "scale", "res", "k", "c", "vc", "length"):
             arr = np.asarray(state[name])
             setattr(self, name, _grown(arr.astype(getattr(self, name).dtype).copy(), max(self.n, 1), 0))
         self.stamp = -np.ones(self.dim.shape[0], dtype=np.int64)
@@ -177,7 +185,7 @@ class AtomTable:
 @njit(cache=True)
 def _stamp_atoms(
     s, fam_ints, fam_floats, fam_tables, fam_lengths, g_dim, g_fam, g_res, g_klo, g_width, g_off, g_atoms,
-    n_groups, a_c, a_stamp, a_value, query_id, out,
+    n_groups, a_vc, a_stamp, a_value, query_id, out,
 ):  # pragma: no cover - compiled  # fmt: skip
     m = 0
     for g in range(n_groups):
@@ -194,7 +202,7 @@ def _stamp_atoms(
             v = atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, fam, u0 - k)
             if v != 0.0:
                 a_stamp[a] = query_id
-                a_value[a] = a_c[a] * v
+                a_value[a] = a_vc[a] * v
                 out[m] = a
                 m += 1
     return m
@@ -233,10 +241,12 @@ class TileSet:
     """Products of atoms (one per dimension, sorted by dimension) in flat arrays, indexed by an anchor atom.
 
     Per tile: ``start``/``length`` into the atom ``pool``, ``omega`` (``||Omega||``, the product of its atoms'
-    support lengths inside [0, 1], SPEC section 3), ``alive``. Each live tile is listed under its *anchor* (its
-    finest-resolution atom) in a doubly linked list (``head`` per atom, ``next``/``prev`` per tile), so a state's
-    active tiles are found from its active atoms alone (SPEC section 12) and insert/remove are O(1). Tile
-    identity is the tuple of atom ids (a dict), so a tile is never stored twice. Ids are never reused.
+    support lengths inside [0, 1], SPEC section 3), ``mscale`` (the factor turning its value into the value of
+    the normal function, ``prod c / vc`` over its atoms: what the measures of chapter 4 read), ``alive``. Each
+    live tile is listed under its *anchor* (its finest-resolution atom) in a doubly linked list (``head`` per
+    atom, ``next``/``prev`` per tile), so a state's active tiles are found from its active atoms alone (SPEC
+    section 12) and insert/remove are O(1). Tile identity is the tuple of atom ids (a dict), so a tile is never
+    stored twice. Ids are never reused.
 
     :param atoms: the atom table the tiles draw from (it may be shared by several tile sets).
     """
@@ -250,6 +260,7 @@ class TileSet:
         for name in self.INT_FIELDS:
             setattr(self, name, np.zeros(16, dtype=np.int64))
         self.omega = np.zeros(16)
+        self.mscale = np.zeros(16)
         self.pool = np.zeros(64, dtype=np.int64)
         self.pool_n = 0
         self.head = -np.ones(16, dtype=np.int64)
@@ -284,11 +295,13 @@ class TileSet:
         for name in self.INT_FIELDS:
             setattr(self, name, _grown(getattr(self, name), self.n, 0))
         self.omega = _grown(self.omega, self.n, 0.0)
+        self.mscale = _grown(self.mscale, self.n, 0.0)
         self.pool = _grown(self.pool, self.pool_n + len(key), 0)
         self.pool[self.pool_n : self.pool_n + len(key)] = key
         self.start[t], self.length[t] = self.pool_n, len(key)
         self.pool_n += len(key)
         self.omega[t] = math.prod(float(self.atoms.length[a]) for a in key)
+        self.mscale[t] = math.prod(float(self.atoms.c[a] / self.atoms.vc[a]) for a in key)
         anchor = max(key, key=lambda a: (int(self.atoms.res[a]), int(self.atoms.dim[a])))
         self.anchor[t] = anchor
         self.alive[t] = 1
@@ -338,7 +351,7 @@ class TileSet:
     def get_state(self) -> dict[str, Any]:
         """Tiles, pool and anchor lists as arrays."""
         state: dict[str, Any] = {"n": self.n, "n_alive": self.n_alive, "pool_n": self.pool_n}
-        for name in (*self.INT_FIELDS, "omega"):
+        for name in (*self.INT_FIELDS, "omega", "mscale"):
             state[name] = getattr(self, name)[: self.n].copy()
         state["pool"] = self.pool[: self.pool_n].copy()
         state["head"] = self.head.copy()
@@ -350,6 +363,7 @@ class TileSet:
         for name in self.INT_FIELDS:
             setattr(self, name, _grown(np.asarray(state[name], dtype=np.int64).copy(), max(self.n, 1), 0))
         self.omega = _grown(np.asarray(state["omega"], dtype=np.float64).copy(), max(self.n, 1), 0.0)
+        self.mscale = _grown(np.asarray(state["mscale"], dtype=np.float64).copy(), max(self.n, 1), 0.0)
         self.pool = _grown(np.asarray(state["pool"], dtype=np.int64).copy(), max(self.pool_n, 1), 0)
         self.head = np.asarray(state["head"], dtype=np.int64).copy()
         self._keys = {self.atoms_of(t): t for t in range(self.n) if self.alive[t]}
@@ -358,7 +372,15 @@ class TileSet:
 class GrowingBasis(Basis):
     """A basis of tiles that grows by splits (chapter 5) and conjunctions (chapter 6); the store for the rules.
 
-    Starts from the D one-dimensional atom sets at ``scale`` (SPEC section 3: ``D * (2^j + n)`` tiles). Ids live
+    Starts from the D one-dimensional atom sets at ``scale`` (SPEC section 3: ``D * (2^j + n)`` tiles), or from
+    the full tensor product at ``scale`` (``initial="tensor"``: AWR refines the fixed basis, section 5.4).
+
+    The learner sees ``f(r s - k)`` products (for B-splines a partition of unity) and the measures see the normal
+    functions: "for the purposes of computing the relevance, the functions concerned are assumed to be normal ...
+    but this requirement need not carry over to the value function itself" (section 5.3), as the author's code
+    does. Normal values in Q (``normalise_values=True``, SPEC section 2's literal reading) make a fine tile's
+    value grow as ``2^(j/2)`` per dimension; with the single alpha of alpha bounds that starves every coarser
+    function of step size, and MAWB on MountainCar-v0 then diverges. Ids live
     in ``[0, capacity)``; removed ids keep zero weights. ``max_active`` is ``capacity`` (a safe bound on the
     number of functions active at one state). ``max_basis_size`` caps :attr:`n_basis`: reaching it stops growth
     with one warning.
@@ -370,6 +392,8 @@ class GrowingBasis(Basis):
     :param binary: features are 1 where nonzero (IFDD).
     :param max_basis_size: the most functions the basis may hold (None: no cap).
     :param max_scale: the finest scale a split may reach (7 in the author's code).
+    :param initial: ``"atoms"`` (the D one-dimensional sets) or ``"tensor"`` (the full tensor product).
+    :param normalise_values: give the learner normal functions (see above).
     """
 
     adaptive = True
@@ -383,7 +407,11 @@ class GrowingBasis(Basis):
         binary: bool = False,
         max_basis_size: int | None = None,
         max_scale: int = 7,
+        initial: str = "atoms",
+        normalise_values: bool = False,
     ) -> None:
+        if initial not in ("atoms", "tensor"):
+            raise ValueError(f"initial must be 'atoms' or 'tensor', got {initial!r}.")
         if scale < 0 or max_scale < scale:
             raise ValueError(f"Need 0 <= scale <= max_scale, got scale={scale}, max_scale={max_scale}.")
         if max_basis_size is not None and max_basis_size < 1:
@@ -395,14 +423,21 @@ class GrowingBasis(Basis):
         self.max_basis_size = max_basis_size
         self.family_table = FamilyTable([family])
         base = family.base_resolution if base_resolution is None else int(base_resolution)
-        self.atoms = AtomTable(self.family_table, [base], binary)
+        self.atoms = AtomTable(self.family_table, [base], binary, normalise_values)
         self.store = TileSet(self.atoms)
         self.initial_atoms: list[int] = []
+        per_dim = []
         for d in range(self.n_dims):
-            for k in family.translations(self.atoms.resolution(0, self.scale)):
-                a = self.atoms.atom(d, 0, self.scale, int(k))
-                self.initial_atoms.append(a)
+            ks = family.translations(self.atoms.resolution(0, self.scale))
+            atoms_d = [self.atoms.atom(d, 0, self.scale, int(k)) for k in ks]
+            self.initial_atoms.extend(atoms_d)
+            per_dim.append(atoms_d)
+        if initial == "atoms":
+            for a in self.initial_atoms:
                 self.store.add((a,))
+        else:
+            for key in itertools.product(*per_dim):
+                self.store.add(key)
         self.adapting = True
         self.version = 0
         self.n_splits = 0
@@ -520,14 +555,15 @@ class GrowingBasis(Basis):
 
     def children(self, tile: int, slot: int) -> list[tuple[int, tuple[int, ...], float]]:
         """The children of ``tile`` split in the dimension of atom ``slot`` (eq. 5.1): ``(t, key, factor)`` with
-        ``factor = h_t c_j / c_{j+1}``, only children that meet the unit cube (the rest vanish on it)."""
+        ``factor = h_t`` (``h_t c_j / c_{j+1}`` when values are normalised), only children that meet the unit cube
+        (the rest vanish on it)."""
         key = self.store.atoms_of(tile)
         a = key[slot]
         dim, fam, scale, k = self.atoms.key_of(a)
         mask = self.family.mask
         if mask is None:
             raise ValueError(f"{self.family.name} has no two-scale relation; tiles of it cannot be split.")
-        ratio = 1.0 if self.atoms.binary else 1.0 / math.sqrt(2.0)
+        ratio = 1.0 / math.sqrt(2.0) if self.atoms.normalise_values and not self.atoms.binary else 1.0
         out = []
         for t, h in enumerate(mask):
             kc = 2 * k + t
@@ -540,7 +576,8 @@ class GrowingBasis(Basis):
     def split(self, tile: int, slot: int, weights: np.ndarray, traces: TraceLike | None) -> np.ndarray:
         """Replace ``tile`` by its children in the dimension of its atom ``slot`` (SPEC section 7, eq. 5.1).
 
-        Each child gets ``w_parent h_t c_j / c_{j+1}`` (Q is unchanged on the cube); a child already in the basis
+        Each child gets ``w_parent h_t`` (``w_parent h_t c_j / c_{j+1}`` with normalised values; Q is unchanged
+        on the cube); a child already in the basis
         receives that increment instead of being added again; new children start with zero traces. The parent's
         weights are zeroed and its traces dropped.
 

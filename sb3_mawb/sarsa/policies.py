@@ -70,6 +70,9 @@ class BasisExtractor(BaseFeaturesExtractor):
         """``Q(s, a)`` for a batch of raw observations ``(n, D)`` (or one ``(D,)``): shape ``(n, n_actions)``."""
         obs = self.scaler.check(observation, where)
         states, _ = self.scaler.scale(obs)
+        if self.basis.max_active > len(self._idx):  # an adaptive basis grew
+            self._idx = np.empty(self.basis.max_active, dtype=np.int64)
+            self._val = np.empty(self.basis.max_active, dtype=np.float64)
         out = np.empty((states.shape[0], self.n_actions))
         for row, s in enumerate(states):
             n = self.basis.active_into(s, self._idx, self._val)
