@@ -21,6 +21,9 @@ SARSA_KWARGS: dict[str, Any] = dict(
 DEFAULT_TOLERANCES: dict[str, float] = dict(split_tolerance=5.0, conjunction_tolerance=0.2, ifdd_threshold=1.0)
 #: per-domain overrides of DEFAULT_TOLERANCES (to be tuned per domain; empty = defaults everywhere)
 TOLERANCES: dict[str, dict[str, float]] = {}
+#: AWR's split tolerance on tiles (order-0 B-splines): at 5.0 a 2 x 2 tiling on MountainCar-v0 never split in 25
+#: episodes (1 seed), at 1.0 neither, at 0.2 it grew to 33 functions (B-spline AWR s1 at 5.0: 45). To be tuned.
+TILES_SPLIT_TOLERANCE = 0.2
 
 
 @dataclass(frozen=True)
@@ -120,7 +123,7 @@ def _adaptive_bases(experiment: str, domain: str) -> dict[str, dict[str, Any]]:
             "B-spline AWR s1": dict(basis="awr", **_bspline(1), **split),
             "tiles fixed s1": dict(basis="fixed", family="haar", scale=1),
             "tiles fixed s2": dict(basis="fixed", family="haar", scale=2),
-            "tiles AWR s1": dict(basis="awr", **_tiles(1), **split),
+            "tiles AWR s1": dict(basis="awr", **_tiles(1), split_tolerance=TILES_SPLIT_TOLERANCE),
         }
     if experiment == "ch6":
         # IFDD, IFDD+, IBFDD on tiles, IBFDD on order-2 B-splines; scales 1 and 2 (chapter 6)

@@ -111,10 +111,15 @@ def lstd(phi: np.ndarray, rewards: np.ndarray, phi_next: np.ndarray, gamma: floa
 
 
 def lstd_table(
-    domains: Sequence[str], n_samples: int = 10_000, chain_length: int = 50, ridge: float = 0.01, seed: int = 0
+    domains: Sequence[str],
+    n_samples: int = 10_000,
+    chain_length: int = 50,
+    ridge: float = 0.01,
+    seed: int = 0,
+    gamma: float = 1.0,
 ) -> dict[tuple[str, str], LSTDResult]:
-    """Table 3.7: (domain, basis label) -> LSTD result, gamma 1, or 0.99 where ``A + ridge I`` at gamma 1 has a
-    condition number above :data:`SINGULAR_CONDITION`."""
+    """Table 3.7: (domain, basis label) -> LSTD result at ``gamma`` (the thesis' 1), or 0.99 where
+    ``A + ridge I`` at ``gamma`` has a condition number above :data:`SINGULAR_CONDITION`."""
     out: dict[tuple[str, str], LSTDResult] = {}
     for domain in domains:
         samples = collect(domain, n_samples, chain_length, seed)
@@ -124,23 +129,22 @@ def lstd_table(
             phi = features(basis, samples.states)
             phi_next = features(basis, samples.next_states)
             phi_next[samples.terminated] = 0.0
-            gamma = 1.0
-            a = phi.T @ (phi - phi_next) + ridge * np.eye(phi.shape[1])
-            if np.linalg.cond(a) > SINGULAR_CONDITION:
-                gamma = 0.99
-            out[(domain, label)] = lstd(phi, samples.rewards, phi_next, gamma, ridge)
+            a = phi.T @ (phi - gamma * phi_next) + ridge * np.eye(phi.shape[1])
+            used = 0.99 if np.linalg.cond(a) > SINGULAR_CONDITION else gamma
+            out[(domain, label)] = lstd(phi, samples.rewards, phi_next, used, ridge)
     return out
 
 
-def markdown(table: dict[tuple[str, str], LSTDResult], domains: Sequence[str]) -> str:
-    """Table 3.7 as markdown: TD residual norm per domain and basis (a gamma of 0.99 is marked with ``*``)."""
+def markdown(table: dict[tuple[str, str], LSTDResult], domains: Sequence[str], gamma: float = 1.0) -> str:
+    """Table 3.7 as markdown: TD residual norm per domain and basis (``*``: the singular fallback gamma 0.99 was
+    used instead of ``gamma``)."""
     labels = list(LSTD_BASES)
     lines = ["| domain | " + " | ".join(labels) + " |", "|---|" + "---:|" * len(labels)]
     for domain in domains:
         cells = []
         for label in labels:
             res = table[(domain, label)]
-            cells.append(f"{res.td_residual:.2f}" + ("*" if res.gamma != 1.0 else ""))
+            cells.append(f"{res.td_residual:.2f}" + ("*" if res.gamma != gamma else ""))
         lines.append(f"| {domain} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -153,14 +157,15 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--chain-length", type=int, default=50)
     parser.add_argument("--ridge", type=float, default=0.01)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--gamma", type=float, default=1.0, help="discount (the thesis: 1)")
     args = parser.parse_args(argv)
-    table = lstd_table(args.domains, args.samples, args.chain_length, args.ridge, args.seed)
+    table = lstd_table(args.domains, args.samples, args.chain_length, args.ridge, args.seed, args.gamma)
     print(
         f"Table 3.7: ||r + gamma Phi' w - Phi w||_2 over {args.samples} random-policy samples in "
-        f"{args.chain_length}-step chains, 6 functions per dimension, ridge {args.ridge}, gamma 1 (* = 0.99 "
-        "because gamma 1 was singular)\n"
+        f"{args.chain_length}-step chains, 6 functions per dimension, ridge {args.ridge}, gamma {args.gamma} "
+        f"(* = 0.99 because gamma {args.gamma} was singular)\n"
     )
-    print(markdown(table, args.domains))
+    print(markdown(table, args.domains, args.gamma))
     print("\nRelative LSTD residual ||A w - b|| / ||b|| (distance from the unregularised fixed point):\n")
     labels = list(LSTD_BASES)
     print("| domain | " + " | ".join(labels) + " |\n|---|" + "---:|" * len(labels))
