@@ -19,8 +19,13 @@ SARSA_KWARGS: dict[str, Any] = dict(
 # values (the factory defaults: split 5.0 = the author's 500 on his scale, SPEC section 15; conjunction 0.2, the
 # author's agent; IFDD threshold 1.0). Override one domain by adding it to TOLERANCES.
 DEFAULT_TOLERANCES: dict[str, float] = dict(split_tolerance=5.0, conjunction_tolerance=0.2, ifdd_threshold=1.0)
-#: per-domain overrides of DEFAULT_TOLERANCES (to be tuned per domain; empty = defaults everywhere)
-TOLERANCES: dict[str, dict[str, float]] = {}
+#: per-domain overrides of DEFAULT_TOLERANCES. NLaneCar-v0 (19 lanes, 1 seed, 20 episodes, gamma 0.99): at the
+#: defaults MAWB made ~1 conjunction and ~1 split per step (17,000 functions after 5 episodes); conjunction 1.0 /
+#: split 10.0 gave 334 functions after 20 episodes, 0.5 / 5.0 gave 144.
+TOLERANCES: dict[str, dict[str, float]] = {"NLaneCar-v0": dict(split_tolerance=10.0, conjunction_tolerance=1.0)}
+#: the car task never terminates within its 1000 steps: with gamma 1 its values have no fixed point, so it is
+#: discounted (the thesis gives no gamma for it)
+CAR_SARSA_KWARGS: dict[str, Any] = {**SARSA_KWARGS, "gamma": 0.99}
 #: AWR's split tolerance on tiles (order-0 B-splines): at 5.0 a 2 x 2 tiling on MountainCar-v0 never split in 25
 #: episodes (1 seed), at 1.0 neither, at 0.2 it grew to 33 functions (B-spline AWR s1 at 5.0: 45). To be tuned.
 TILES_SPLIT_TOLERANCE = 0.2
@@ -106,8 +111,9 @@ def _bspline(scale: int) -> dict[str, Any]:
 
 
 def _tiles(scale: int) -> dict[str, Any]:
-    """Tiles at scale j: the order-0 B-spline (Haar) tiling, ``2^j`` tiles per dimension."""
-    return dict(family="tiles", scale=scale)
+    """Tiles "at scale j": as many per dimension as order-2 B-splines there, ``2^j + 2`` (section 5.4: "a fixed
+    basis at scale 1 (4 wavelets or tiles per dimension)")."""
+    return dict(family="tiles", n_tiles=2**scale + 2)
 
 
 def _adaptive_bases(experiment: str, domain: str) -> dict[str, dict[str, Any]]:
@@ -121,15 +127,15 @@ def _adaptive_bases(experiment: str, domain: str) -> dict[str, dict[str, Any]]:
             "B-spline fixed s1": dict(basis="fixed", **_bspline(1)),
             "B-spline fixed s2": dict(basis="fixed", **_bspline(2)),
             "B-spline AWR s1": dict(basis="awr", **_bspline(1), **split),
-            "tiles fixed s1": dict(basis="fixed", family="haar", scale=1),
-            "tiles fixed s2": dict(basis="fixed", family="haar", scale=2),
+            "tiles fixed s1": dict(basis="fixed", **_tiles(1)),
+            "tiles fixed s2": dict(basis="fixed", **_tiles(2)),
             "tiles AWR s1": dict(basis="awr", **_tiles(1), split_tolerance=TILES_SPLIT_TOLERANCE),
         }
     if experiment == "ch6":
         # IFDD, IFDD+, IBFDD on tiles, IBFDD on order-2 B-splines; scales 1 and 2 (chapter 6)
         out: dict[str, dict[str, Any]] = {}
         for j in (1, 2):
-            ifdd = dict(family="tiles", n_tiles=2**j, ifdd_threshold=tol["ifdd_threshold"])
+            ifdd = dict(**_tiles(j), ifdd_threshold=tol["ifdd_threshold"])
             out[f"IFDD s{j}"] = dict(basis="ifdd", **ifdd)
             out[f"IFDD+ s{j}"] = dict(basis="ifdd+", **ifdd)
             out[f"IBFDD tiles s{j}"] = dict(basis="ibfdd", **_tiles(j), **conj)
@@ -178,7 +184,7 @@ def grid(experiment: str) -> list[Config]:
     if experiment == "car":
         protocol = Protocol(episodes=100, adaptive_episodes=20, env_kwargs=dict(n_lanes=CAR_LANES))
         return [
-            Config("car", "NLaneCar-v0", label, dict(SARSA_KWARGS), kw, protocol)
+            Config("car", "NLaneCar-v0", label, dict(CAR_SARSA_KWARGS), kw, protocol)
             for label, kw in _adaptive_bases("car", "NLaneCar-v0").items()
         ]
     tol = tolerances("NLaneCar-v0")
@@ -193,7 +199,7 @@ def grid(experiment: str) -> list[Config]:
             "scaling",
             "NLaneCar-v0",
             f"MAWB s0 {n + 1}D",
-            dict(SARSA_KWARGS),
+            dict(CAR_SARSA_KWARGS),
             dict(mawb),
             Protocol(episodes=20, adaptive_episodes=20, env_kwargs=dict(n_lanes=n), max_episode_steps=1000),
         )

@@ -14,7 +14,7 @@ ADAPTIVE_KINDS = ("awr", "ifdd", "ifdd+", "ibfdd", "mawb")
 _COMMON = {"max_basis_size"}
 _WAVELET = {
     "family", "order", "scale", "variant", "tail_energy", "relevance", "decay", "max_scale", "initial_basis",
-    "normalise_values",
+    "normalise_values", "n_tiles",
 }  # fmt: skip
 _ALLOWED = {
     "awr": _COMMON | _WAVELET | {"split_tolerance"},
@@ -43,8 +43,9 @@ def make_adaptive_basis(n_dims: int, basis: str, **kwargs: Any) -> GrowingBasis:
         (``"tensor"``, the full tensor product, for AWR, which refines the fixed basis of section 5.4;
         ``"atoms"``, the D one-dimensional sets, for IBFDD and MAWB), ``normalise_values`` (default False: the
         learner sees ``f(2^j s - k)``, the measures the normal functions; see
-        :class:`~sb3_mawb.bases.adaptive.GrowingBasis`); for IFDD ``n_tiles`` (default 6) and ``ifdd_threshold``
-        (default 1.0).
+        :class:`~sb3_mawb.bases.adaptive.GrowingBasis`), ``n_tiles`` (tiles per dimension for
+        ``family="tiles"``, then at ``scale`` 0; default ``2^scale``); for IFDD ``n_tiles`` (default 6) and
+        ``ifdd_threshold`` (default 1.0).
     """
     if basis not in _ALLOWED:
         raise ValueError(f"Unknown adaptive basis {basis!r}; valid values: {list(ADAPTIVE_KINDS)}.")
@@ -60,8 +61,12 @@ def make_adaptive_basis(n_dims: int, basis: str, **kwargs: Any) -> GrowingBasis:
             n_dims, kwargs.get("n_tiles", 6), kwargs.get("ifdd_threshold", 1.0), basis == "ifdd+", max_basis_size
         )
     name = kwargs.get("family", "bspline")
+    base_resolution = None
     if name in ("tiles", "tile_coding"):
         family = get_family("bspline", 0)
+        base_resolution = kwargs.get("n_tiles")  # tiles per dimension at `scale` 0 (splits double it)
+    elif "n_tiles" in kwargs:
+        raise TypeError(f"n_tiles is for family='tiles'; family {name!r} sets its size with order and scale.")
     else:
         extra: dict[str, Any] = {"variant": kwargs.get("variant", "full")}
         if extra["variant"] == "tailless" and "tail_energy" in kwargs:
@@ -76,4 +81,5 @@ def make_adaptive_basis(n_dims: int, basis: str, **kwargs: Any) -> GrowingBasis:
         n_dims, family, kwargs.get("scale", 1), split, conj, kwargs.get("relevance", "both"),
         kwargs.get("decay", 0.99), basis == "mawb", max_basis_size, kwargs.get("max_scale", 7),
         kwargs.get("initial_basis", "tensor" if basis == "awr" else "atoms"), kwargs.get("normalise_values", False),
+        base_resolution,
     )  # fmt: skip

@@ -31,6 +31,7 @@ class AdaptiveBasis(GrowingBasis):
     :param max_scale: the finest scale a split reaches.
     :param initial: ``"atoms"`` (the D one-dimensional sets) or ``"tensor"`` (the full tensor product).
     :param normalise_values: the learner sees normal functions (see :class:`GrowingBasis`).
+    :param base_resolution: the resolution at scale 0 (default the family's; ``n_tiles`` for tiles).
     """
 
     def __init__(
@@ -47,10 +48,11 @@ class AdaptiveBasis(GrowingBasis):
         max_scale: int = 7,
         initial: str = "atoms",
         normalise_values: bool = False,
+        base_resolution: int | None = None,
     ) -> None:
         super().__init__(
-            n_dims, family, scale, max_basis_size=max_basis_size, max_scale=max_scale, initial=initial,
-            normalise_values=normalise_values,
+            n_dims, family, scale, base_resolution=base_resolution, max_basis_size=max_basis_size,
+            max_scale=max_scale, initial=initial, normalise_values=normalise_values,
         )  # fmt: skip
         self.rules: list[IBFDD | AWR] = []
         self.ibfdd: IBFDD | None = None
