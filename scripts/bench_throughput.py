@@ -20,6 +20,8 @@ CONFIGS: dict[str, dict] = {
     "bspline o2 s2": dict(basis="fixed", family="bspline", order=2, scale=2),
     "fourier o5": dict(basis="fixed", family="fourier", order=5),
     "tiles 6x6": dict(basis="fixed", family="tiles", n_tiles=6),
+    "AWR o2 s1 (adapting)": dict(basis="awr", family="bspline", order=2, scale=1),
+    "MAWB o2 s1 (adapting)": dict(basis="mawb", family="bspline", order=2, scale=1),
 }
 
 

@@ -19,10 +19,11 @@ SARSA_KWARGS: dict[str, Any] = dict(
 # values (the factory defaults: split 5.0 = the author's 500 on his scale, SPEC section 15; conjunction 0.2, the
 # author's agent; IFDD threshold 1.0). Override one domain by adding it to TOLERANCES.
 DEFAULT_TOLERANCES: dict[str, float] = dict(split_tolerance=5.0, conjunction_tolerance=0.2, ifdd_threshold=1.0)
-#: per-domain overrides of DEFAULT_TOLERANCES. NLaneCar-v0 (19 lanes, 1 seed, 20 episodes, gamma 0.99): at the
-#: defaults MAWB made ~1 conjunction and ~1 split per step (17,000 functions after 5 episodes); conjunction 1.0 /
-#: split 10.0 gave 334 functions after 20 episodes, 0.5 / 5.0 gave 144.
-TOLERANCES: dict[str, dict[str, float]] = {"NLaneCar-v0": dict(split_tolerance=10.0, conjunction_tolerance=1.0)}
+#: per-domain overrides of DEFAULT_TOLERANCES. NLaneCar-v0, 19 lanes, MAWB scale 0, gamma 0.99, 1 seed, 20
+#: episodes: at the defaults MAWB made ~1 conjunction and ~1 split per step (17,000 functions after 5 episodes);
+#: with conjunction 1.0 the splits decide: split 1.0 -> 18,876 functions, last return 10; 1.5 -> 10,473, -605;
+#: 2.0 -> 2,814, -237 (the thesis: "less than 6000"); 3.0 -> 632, -985; 10.0 -> 334, about -600.
+TOLERANCES: dict[str, dict[str, float]] = {"NLaneCar-v0": dict(split_tolerance=2.0, conjunction_tolerance=1.0)}
 #: the car task never terminates within its 1000 steps: with gamma 1 its values have no fixed point, so it is
 #: discounted (the thesis gives no gamma for it)
 CAR_SARSA_KWARGS: dict[str, Any] = {**SARSA_KWARGS, "gamma": 0.99}

@@ -1,0 +1,43 @@
+# AdaptiveLinearSarsa with IBFDD on order-2 B-splines from scale 1 (chapter 6), 20 adaptive episodes.
+# Sarsa(lambda) settings of section 3.5.1: lambda 0.9, epsilon 0.05, gamma 1, alpha bounds from alpha0 = 1.
+# Tolerances are starting values (the thesis tunes them per domain; see scripts/experiments.py).
+default: &default
+  policy: WaveletPolicy
+  n_timesteps: !!float 1e5
+  gamma: 1.0
+  trace_decay: 0.9
+  exploration_rate: 0.05
+  learning_rate: 1.0
+  policy_kwargs: "dict(features_extractor_kwargs=dict(basis='ibfdd', family='bspline', order=2, scale=1, conjunction_tolerance=0.2))"
+  callback:
+    - sb3_mawb.callbacks.AdaptationSchedule:
+        n_episodes: 20
+
+MountainCar-v0:
+  <<: *default
+  n_timesteps: !!float 1e5
+
+Acrobot4D-v0:
+  <<: *default
+  n_timesteps: !!float 2e5
+
+DiscontinuousRoom-v0:
+  <<: *default
+  n_timesteps: !!float 1e5
+
+Pinball-v0:
+  <<: *default
+  n_timesteps: !!float 3e5
+
+MountainCar3D-v0:
+  <<: *default
+  n_timesteps: !!float 3e5
+
+# the 19-lane car task of section 7.4.6 (tolerances of scripts/experiments.py; discounted: no fixed point at gamma 1)
+NLaneCar-v0:
+  <<: *default
+  n_timesteps: !!float 1e5
+  gamma: 0.99
+  env_kwargs:
+    n_lanes: 19
+  policy_kwargs: "dict(features_extractor_kwargs=dict(basis='ibfdd', family='bspline', order=2, scale=0, conjunction_tolerance=1.0))"

@@ -1,0 +1,31 @@
+# AdaptiveLinearSarsa with a single disjoint tiling, 6 tiles per dimension (section 3.5).
+# Sarsa(lambda) settings of section 3.5.1: lambda 0.9, epsilon 0.05, gamma 1, alpha bounds from alpha0 = 1.
+# Tolerances are starting values (the thesis tunes them per domain; see scripts/experiments.py).
+default: &default
+  policy: WaveletPolicy
+  n_timesteps: !!float 1e5
+  gamma: 1.0
+  trace_decay: 0.9
+  exploration_rate: 0.05
+  learning_rate: 1.0
+  policy_kwargs: "dict(features_extractor_kwargs=dict(basis='fixed', family='tiles', n_tiles=6))"
+
+MountainCar-v0:
+  <<: *default
+  n_timesteps: !!float 1e5
+
+Acrobot4D-v0:
+  <<: *default
+  n_timesteps: !!float 2e5
+
+DiscontinuousRoom-v0:
+  <<: *default
+  n_timesteps: !!float 1e5
+
+Pinball-v0:
+  <<: *default
+  n_timesteps: !!float 3e5
+
+MountainCar3D-v0:
+  <<: *default
+  n_timesteps: !!float 3e5
