@@ -74,7 +74,7 @@ def plot_value_function(
                     edgecolor=colours[int(tiles["scale"][i])], alpha=0.6,
                 )
             )  # fmt: skip
-    ax_v.set_title(title or f"greedy value, {model.policy.n_basis} basis functions")
+    ax_v.set_title(title or f"greedy value, {model.policy.n_basis} basis functions", fontsize=10)
     n_actions = int(model.action_space.n)
     policy = ax_p.imshow(
         grid["action"], origin="lower", extent=extent, aspect="auto", cmap=plt.get_cmap("tab10", n_actions),
