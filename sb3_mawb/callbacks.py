@@ -1,6 +1,8 @@
-"""Callbacks for adaptive bases: the adaptive phase then freeze (SPEC section 11), and basis-size logging."""
+"""Callbacks: the adaptive phase then freeze (SPEC section 11), basis-size logging, per-episode records."""
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
@@ -97,3 +99,42 @@ class BasisLogger(BaseCallback):
 
 
 __all__ = ["AdaptationSchedule", "BasisLogger"]
+
+
+class EpisodeRecorder(BaseCallback):
+    """Record each finished episode as ``(episode, return, length, n_basis, seconds since training started)`` in
+    :attr:`rows`; stop training after ``n_episodes`` (None: never).
+
+    ``n_basis`` is the basis size when the episode ends (after the adaptation of its last step but one: SB3
+    callbacks run before the learner's update of that step).
+
+    :param n_episodes: episodes to train for, or None.
+    """
+
+    def __init__(self, n_episodes: int | None = None) -> None:
+        super().__init__()
+        self.n_episodes = None if n_episodes is None else int(n_episodes)
+        self.rows: list[tuple[int, float, int, int, float]] = []
+        self._start = 0.0
+
+    @property
+    def returns(self) -> list[float]:
+        """The episode returns so far."""
+        return [row[1] for row in self.rows]
+
+    def _on_training_start(self) -> None:
+        self._start = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        for info in self.locals["infos"]:
+            if "episode" in info:
+                self.rows.append(
+                    (
+                        len(self.rows),
+                        float(info["episode"]["r"]),
+                        int(info["episode"]["l"]),
+                        int(self.model.policy.features_extractor.basis.n_basis),
+                        time.perf_counter() - self._start,
+                    )
+                )
+        return self.n_episodes is None or len(self.rows) < self.n_episodes

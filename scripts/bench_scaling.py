@@ -21,12 +21,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from experiments import Config, grid  # noqa: E402
-from reproduce import EpisodeRecorder, make_model, task_seed  # noqa: E402
+from reproduce import make_model, task_seed  # noqa: E402
 
 
 def run(config: Config, index: int) -> dict[str, float]:
     """One run of one dimension, measured (time, peak memory, basis size, last return)."""
-    from sb3_mawb.callbacks import AdaptationSchedule
+    from sb3_mawb.callbacks import AdaptationSchedule, EpisodeRecorder
 
     warm = make_model(config, 0)  # load the compiled kernels outside the timed part
     warm.learn(200)

@@ -6,23 +6,10 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 
 from sb3_mawb import AdaptiveLinearSarsa
-
-
-class EpisodeReturns(BaseCallback):
-    """Collect the return of every finished episode and stop after ``n_episodes``."""
-
-    def __init__(self, n_episodes: int) -> None:
-        super().__init__()
-        self.n_episodes = n_episodes
-        self.returns: list[float] = []
-
-    def _on_step(self) -> bool:
-        self.returns.extend(float(info["episode"]["r"]) for info in self.locals["infos"] if "episode" in info)
-        return len(self.returns) < self.n_episodes
+from sb3_mawb.callbacks import EpisodeRecorder
 
 
 def main() -> None:
@@ -47,7 +34,7 @@ def main() -> None:
         policy_kwargs=dict(features_extractor_kwargs=kwargs),
     )
     print(f"{args.env}: Sarsa(lambda=0.9) on {kwargs}, {model.policy.n_basis} basis functions")
-    recorder = EpisodeReturns(args.episodes)
+    recorder = EpisodeRecorder(args.episodes)
     model.learn(total_timesteps=10**8, callback=recorder)
     returns = np.array(recorder.returns)
 

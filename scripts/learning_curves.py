@@ -9,9 +9,9 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_mawb import AdaptiveLinearSarsa
+from sb3_mawb.callbacks import EpisodeRecorder
 
 #: label -> features_extractor_kwargs (issue 2's comparison set)
 CONFIGS: dict[str, dict] = {
@@ -21,21 +21,6 @@ CONFIGS: dict[str, dict] = {
     "Fourier o5": dict(family="fourier", order=5),
     "Tiles 6x6": dict(family="tiles", n_tiles=6),
 }
-
-
-class EpisodeRecorder(BaseCallback):
-    """Record every finished episode's return; stop after ``n_episodes``."""
-
-    def __init__(self, n_episodes: int) -> None:
-        super().__init__()
-        self.n_episodes = n_episodes
-        self.returns: list[float] = []
-
-    def _on_step(self) -> bool:
-        for info in self.locals["infos"]:
-            if "episode" in info:
-                self.returns.append(float(info["episode"]["r"]))
-        return len(self.returns) < self.n_episodes
 
 
 def run(task: tuple[str, str, int, int]) -> tuple[str, int, list[float]]:

@@ -24,42 +24,10 @@ from experiments import EXPERIMENTS, Config, grid  # noqa: E402
 
 import sb3_mawb  # noqa: E402,F401  (registers the domains)
 from sb3_mawb import AdaptiveLinearSarsa  # noqa: E402
-from sb3_mawb.callbacks import AdaptationSchedule  # noqa: E402
+from sb3_mawb.callbacks import AdaptationSchedule, EpisodeRecorder  # noqa: E402
 
 #: the columns of every results file, in order
 COLUMNS = ("experiment", "domain", "config", "seed", "episode", "return", "length", "n_basis", "wall_time")
-
-
-class EpisodeRecorder(BaseCallback):
-    """Record each finished episode (return, length, basis size, seconds since training started); stop after
-    ``n_episodes``.
-
-    ``n_basis`` is the basis size when the episode ends (after the adaptation of its last step but one: SB3
-    callbacks run before the learner's update of that step).
-    """
-
-    def __init__(self, n_episodes: int) -> None:
-        super().__init__()
-        self.n_episodes = int(n_episodes)
-        self.rows: list[tuple[int, float, int, int, float]] = []
-        self._start = 0.0
-
-    def _on_training_start(self) -> None:
-        self._start = time.perf_counter()
-
-    def _on_step(self) -> bool:
-        info = self.locals["infos"][0]
-        if "episode" in info:
-            self.rows.append(
-                (
-                    len(self.rows),
-                    float(info["episode"]["r"]),
-                    int(info["episode"]["l"]),
-                    int(self.model.policy.features_extractor.basis.n_basis),
-                    time.perf_counter() - self._start,
-                )
-            )
-        return len(self.rows) < self.n_episodes
 
 
 def task_seed(config: Config, index: int) -> int:

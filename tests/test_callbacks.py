@@ -57,3 +57,16 @@ def test_frozen_basis_keeps_learning_weights_and_can_be_reenabled() -> None:
 def test_schedule_needs_a_limit() -> None:
     with pytest.raises(ValueError, match="n_episodes or n_timesteps"):
         AdaptationSchedule()
+
+
+def test_episode_recorder_stops_after_n_episodes_and_records_monitor_values() -> None:
+    from sb3_mawb.callbacks import EpisodeRecorder
+
+    model = AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0", seed=0)
+    recorder = EpisodeRecorder(3)
+    model.learn(10**6, callback=recorder)
+    assert [row[0] for row in recorder.rows] == [0, 1, 2]
+    assert sum(row[2] for row in recorder.rows) == model.num_timesteps
+    assert recorder.returns == [-float(row[2]) for row in recorder.rows]  # -1 per step, no terminal bonus
+    assert all(row[3] == 36 for row in recorder.rows)
+    assert recorder.rows[0][4] <= recorder.rows[1][4] <= recorder.rows[2][4]
