@@ -38,13 +38,16 @@ def vecenv_rate(env_id: str, steps: int, seed: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def learn_rate(make: Callable[[], object], steps: int) -> float:
-    """Steps/s of ``model.learn(steps)`` after a short warm-up (numba compilation, buffers)."""
+def learn_rate(make: Callable[[], object], steps: int) -> tuple[float, int]:
+    """Steps/s of ``model.learn(steps)`` after a short warm-up (numba compilation, buffers), and the number of
+    basis functions at the end (0 for DQN)."""
     model = make()
     model.learn(min(1000, steps))
     start = time.perf_counter()
     model.learn(steps, reset_num_timesteps=False)
-    return steps / (time.perf_counter() - start)
+    rate = steps / (time.perf_counter() - start)
+    extractor = getattr(model.policy, "features_extractor", None)
+    return rate, int(getattr(extractor, "n_basis", 0))
 
 
 def main() -> None:
@@ -57,14 +60,14 @@ def main() -> None:
     parser.add_argument("--configs", nargs="*", default=list(CONFIGS), help=f"a subset of {list(CONFIGS)}")
     args = parser.parse_args()
 
-    print("| env | learner | steps/s | ratio to VecEnv limit |")
-    print("|---|---|---:|---:|")
+    print("| env | learner | steps/s | ratio to VecEnv limit | basis functions at the end |")
+    print("|---|---|---:|---:|---:|")
     for env_id in args.envs:
-        rows: dict[str, list[float]] = {"VecEnv limit (random actions)": []}
+        rows: dict[str, list[tuple[float, int]]] = {"VecEnv limit (random actions)": []}
         rows.update({f"AdaptiveLinearSarsa {name}": [] for name in args.configs})
         rows["SB3 DQN"] = []
         for _ in range(args.repeats):  # interleave so that machine noise hits every row alike
-            rows["VecEnv limit (random actions)"].append(vecenv_rate(env_id, args.steps, args.seed))
+            rows["VecEnv limit (random actions)"].append((vecenv_rate(env_id, args.steps, args.seed), 0))
             for name in args.configs:
                 kwargs = CONFIGS[name]
                 sarsa = partial(
@@ -77,10 +80,11 @@ def main() -> None:
                 rows[f"AdaptiveLinearSarsa {name}"].append(learn_rate(sarsa, args.steps))
             dqn = partial(DQN, "MlpPolicy", env_id, seed=args.seed)
             rows["SB3 DQN"].append(learn_rate(dqn, args.dqn_steps))
-        limit = float(np.median(rows["VecEnv limit (random actions)"]))
-        for name, rates in rows.items():
-            rate = float(np.median(rates))
-            print(f"| {env_id} | {name} | {rate:,.0f} | {rate / limit:.2f} |", flush=True)
+        limit = float(np.median([r for r, _ in rows["VecEnv limit (random actions)"]]))
+        for name, results in rows.items():
+            rate = float(np.median([r for r, _ in results]))
+            size = int(np.median([n for _, n in results]))
+            print(f"| {env_id} | {name} | {rate:,.0f} | {rate / limit:.2f} | {size or ''} |", flush=True)
 
 
 if __name__ == "__main__":
