@@ -123,7 +123,7 @@ def test_conjunction_leaves_q_unchanged_and_is_not_duplicated() -> None:
         basis.store.add(key)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)  # reproducible in CI
 @given(seed=st.integers(0, 2**31 - 1), order=st.integers(0, 4), n_ops=st.integers(0, 30))
 def test_active_index_matches_brute_force(seed: int, order: int, n_ops: int) -> None:
     rng = np.random.default_rng(seed)
