@@ -215,6 +215,34 @@ def table_summary(df: pd.DataFrame, last: int) -> str:
     return "\n\n".join(blocks)
 
 
+def table_sizes(df: pd.DataFrame) -> str:
+    """Per adaptive experiment: the basis size after the last episode per config (rows) and domain (columns),
+    mean ± s.e. over runs (the end points of figures 5.2, 6.2, 7.2, ...)."""
+    adaptive = df[~df["experiment"].isin(["ch3", "scaling"])]
+    if adaptive.empty:
+        return ""
+    top = adaptive.groupby(["experiment", "domain", "config", "seed"])["episode"].transform("max")
+    last = adaptive[adaptive["episode"] == top]
+    blocks = []
+    for experiment, part in last.groupby("experiment", sort=False):
+        domains = list(dict.fromkeys(part["domain"]))
+        lines = [
+            f"### {experiment}: number of basis functions after the last episode (mean ± s.e. over runs)",
+            "",
+            "| config | " + " | ".join(domains) + " |",
+            "|---|" + "---:|" * len(domains),
+        ]
+        for config in dict.fromkeys(part["config"]):
+            cells = []
+            for d in domains:
+                n = part[(part["domain"] == d) & (part["config"] == config)]["n_basis"].to_numpy(dtype=float)
+                se = np.std(n, ddof=1) / np.sqrt(len(n)) if len(n) > 1 else 0.0
+                cells.append("-" if len(n) == 0 else f"{n.mean():.0f} ± {se:.0f}")
+            lines.append(f"| {config} | " + " | ".join(cells) + " |")
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
+
+
 def verdict(a: np.ndarray, b: np.ndarray) -> tuple[str, float, float]:
     """``"better"`` / ``"worse"`` / ``"inconclusive"`` for mean(a) vs mean(b) at :data:`VERDICT_SE` standard errors
     of the difference (Welch: ``sqrt(se_a^2 + se_b^2)``); also returns the difference and its s.e."""
@@ -248,7 +276,8 @@ def table_comparisons(df: pd.DataFrame, last: int) -> str:
                 if len(a) == 0 or len(b) == 0:
                     continue
                 word, diff, se = verdict(a, b)
-                name = label_a.split()[0] if word != "inconclusive" else ""
+                # the subject of the comparison, as the thesis words it ("AWR better", "B-splines worse")
+                name = title.split()[0] if word != "inconclusive" else ""
                 sa = np.std(a, ddof=1) / np.sqrt(len(a)) if len(a) > 1 else 0.0
                 sb = np.std(b, ddof=1) / np.sqrt(len(b)) if len(b) > 1 else 0.0
                 lines.append(
@@ -272,7 +301,15 @@ def main(argv: Sequence[str] | None = None) -> None:
     figures = plot_curves(df, args.out)
     scaling_figures, scaling_table = plot_scaling(df, args.out)
     text = "\n\n".join(
-        t for t in (table_summary(df, args.last), table_std(df), table_comparisons(df, args.last), scaling_table) if t
+        t
+        for t in (
+            table_summary(df, args.last),
+            table_sizes(df),
+            table_std(df),
+            table_comparisons(df, args.last),
+            scaling_table,
+        )
+        if t
     )
     tables = args.tables or args.results / "tables.md"
     tables.parent.mkdir(parents=True, exist_ok=True)

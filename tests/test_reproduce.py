@@ -161,6 +161,23 @@ def test_verdict_and_scaling_fit() -> None:
     assert per["final_return"].tolist() == [-10.0, -20.0, -40.0]
 
 
+def test_comparison_verdict_names_the_subject_and_sizes_table() -> None:
+    # ch7 MAWB s1 vs IBFDD s1 on one domain, 2 seeds x 2 episodes; the last episode counts (--last 1)
+    rows = [
+        ("ch7", "MountainCar-v0", label, s, e, base + 2.0 * s + e, 200, n + 10 * e, 1.0)
+        for label, base, n in (("MAWB s1", -100.0, 40), ("IBFDD s1", -150.0, 20))
+        for s in (0, 1)
+        for e in (0, 1)
+    ]
+    df = pd.DataFrame(rows, columns=reproduce.COLUMNS)
+    table = plot_results.table_comparisons(df, last=1)
+    # A = [-99, -97], B = [-149, -147]: difference 50, s.e. sqrt(2/2 + 2/2) = 1.41
+    assert "| MAWB vs. IBFDD (s1) | MountainCar-v0 | MAWB better | -98.0 ± 1.0 | -148.0 ± 1.0 | 50.0 ± 1.4 |" in table
+    sizes = plot_results.table_sizes(df)
+    # the basis size after episode 1: MAWB 50 in both runs, IBFDD 30
+    assert "| MAWB s1 | 50 ± 0 |" in sizes and "| IBFDD s1 | 30 ± 0 |" in sizes
+
+
 def test_lstd_solves_the_ridge_system_and_a_known_chain() -> None:
     rng = np.random.default_rng(0)
     phi = rng.random((50, 6))
