@@ -117,6 +117,12 @@ def _tiles(scale: int) -> dict[str, Any]:
     return dict(family="tiles", n_tiles=2**scale + 2)
 
 
+def _adaptive_tiles(scale: int) -> dict[str, Any]:
+    """Adaptive tiles "at scale j": ``2^j + 2`` per dimension as the adaptive basis' scale-0 resolution (the
+    factory's ``n_tiles`` counts tiles at ``scale`` 0 and its default scale is 1, which would double them)."""
+    return dict(**_tiles(scale), scale=0)
+
+
 def _adaptive_bases(experiment: str, domain: str) -> dict[str, dict[str, Any]]:
     """label -> extractor keywords of chapters 5-7 on ``domain``."""
     tol = tolerances(domain)
@@ -130,7 +136,7 @@ def _adaptive_bases(experiment: str, domain: str) -> dict[str, dict[str, Any]]:
             "B-spline AWR s1": dict(basis="awr", **_bspline(1), **split),
             "tiles fixed s1": dict(basis="fixed", **_tiles(1)),
             "tiles fixed s2": dict(basis="fixed", **_tiles(2)),
-            "tiles AWR s1": dict(basis="awr", **_tiles(1), split_tolerance=TILES_SPLIT_TOLERANCE),
+            "tiles AWR s1": dict(basis="awr", **_adaptive_tiles(1), split_tolerance=TILES_SPLIT_TOLERANCE),
         }
     if experiment == "ch6":
         # IFDD, IFDD+, IBFDD on tiles, IBFDD on order-2 B-splines; scales 1 and 2 (chapter 6)
@@ -139,7 +145,7 @@ def _adaptive_bases(experiment: str, domain: str) -> dict[str, dict[str, Any]]:
             ifdd = dict(**_tiles(j), ifdd_threshold=tol["ifdd_threshold"])
             out[f"IFDD s{j}"] = dict(basis="ifdd", **ifdd)
             out[f"IFDD+ s{j}"] = dict(basis="ifdd+", **ifdd)
-            out[f"IBFDD tiles s{j}"] = dict(basis="ibfdd", **_tiles(j), **conj)
+            out[f"IBFDD tiles s{j}"] = dict(basis="ibfdd", **_adaptive_tiles(j), **conj)
             out[f"IBFDD B-spline s{j}"] = dict(basis="ibfdd", **_bspline(j), **conj)
         return out
     if experiment in ("ch7", "car"):

@@ -54,6 +54,21 @@ def test_grids_cover_the_thesis_experiments() -> None:
         experiments.grid("ch4")
 
 
+def test_tile_bases_start_with_2j_plus_2_tiles_per_dimension() -> None:
+    """Section 5.4: at scale j every tile basis has 2^j + 2 tiles per dimension -- fixed (16 = 4^2, 36 = 6^2 on a
+    2-D domain), AWR (the full tensor product, 16) and IBFDD (the 2 x 4 or 2 x 6 one-dimensional atoms)."""
+    from sb3_mawb.adaptation.factory import make_adaptive_basis
+
+    configs = {c.label: c.extractor_kwargs for c in experiments.grid("ch5") + experiments.grid("ch6")}
+    sizes = {}
+    for label in ("tiles AWR s1", "IBFDD tiles s1", "IBFDD tiles s2"):
+        kwargs = {k: v for k, v in configs[label].items() if k != "basis"}
+        sizes[label] = make_adaptive_basis(2, configs[label]["basis"], **kwargs).n_basis
+    assert sizes == {"tiles AWR s1": 16, "IBFDD tiles s1": 8, "IBFDD tiles s2": 12}
+    assert configs["tiles fixed s1"]["n_tiles"] == 4 and configs["tiles fixed s2"]["n_tiles"] == 6
+    assert configs["IFDD s1"]["n_tiles"] == 4 and configs["IFDD+ s2"]["n_tiles"] == 6
+
+
 def test_files_columns_and_values(tiny_results: Path) -> None:
     files = sorted(tiny_results.rglob("*.csv"))
     assert len(files) == 4
