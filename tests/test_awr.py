@@ -131,3 +131,15 @@ def test_awr_starts_from_the_tensor_basis() -> None:
     assert make_adaptive_basis(3, "awr", scale=1).n_basis == 64
     assert make_adaptive_basis(2, "mawb", scale=1).n_basis == 8
     assert make_adaptive_basis(2, "awr", scale=1, initial_basis="atoms").n_basis == 8
+
+
+def test_adaptive_tiles_take_n_tiles_per_dimension() -> None:
+    """``family="tiles", n_tiles=k`` starts from k tiles per dimension (scale 0 of that resolution); ``scale=j``
+    from ``k 2^j``."""
+    from sb3_mawb.adaptation.factory import make_adaptive_basis
+
+    assert make_adaptive_basis(2, "awr", family="tiles", n_tiles=4).n_basis == 16
+    assert make_adaptive_basis(2, "ibfdd", family="tiles", n_tiles=4).n_basis == 8
+    assert make_adaptive_basis(2, "awr", family="tiles", n_tiles=4, scale=1).n_basis == 64
+    with pytest.raises(TypeError, match="n_tiles is for family='tiles'"):
+        make_adaptive_basis(2, "awr", family="bspline", n_tiles=4)

@@ -44,8 +44,8 @@ def make_adaptive_basis(n_dims: int, basis: str, **kwargs: Any) -> GrowingBasis:
         ``"atoms"``, the D one-dimensional sets, for IBFDD and MAWB), ``normalise_values`` (default False: the
         learner sees ``f(2^j s - k)``, the measures the normal functions; see
         :class:`~sb3_mawb.bases.adaptive.GrowingBasis`), ``n_tiles`` (tiles per dimension for
-        ``family="tiles"``, then at ``scale`` 0; default ``2^scale``); for IFDD ``n_tiles`` (default 6) and
-        ``ifdd_threshold`` (default 1.0).
+        ``family="tiles"``; ``scale`` then defaults to 0, and ``scale=j`` starts from ``n_tiles * 2^j``); for
+        IFDD ``n_tiles`` (default 6) and ``ifdd_threshold`` (default 1.0).
     """
     if basis not in _ALLOWED:
         raise ValueError(f"Unknown adaptive basis {basis!r}; valid values: {list(ADAPTIVE_KINDS)}.")
@@ -77,8 +77,10 @@ def make_adaptive_basis(n_dims: int, basis: str, **kwargs: Any) -> GrowingBasis:
         family = get_family(name, order, **extra)
     split = kwargs.get("split_tolerance", DEFAULT_SPLIT_TOLERANCE) if basis in ("awr", "mawb") else None
     conj = kwargs.get("conjunction_tolerance", DEFAULT_CONJUNCTION_TOLERANCE) if basis != "awr" else None
+    # n_tiles tiles per dimension are the tiling at scale 0 of that resolution
+    scale = kwargs.get("scale", 0 if base_resolution is not None else 1)
     return AdaptiveBasis(
-        n_dims, family, kwargs.get("scale", 1), split, conj, kwargs.get("relevance", "both"),
+        n_dims, family, scale, split, conj, kwargs.get("relevance", "both"),
         kwargs.get("decay", 0.99), basis == "mawb", max_basis_size, kwargs.get("max_scale", 7),
         kwargs.get("initial_basis", "tensor" if basis == "awr" else "atoms"), kwargs.get("normalise_values", False),
         base_resolution,
