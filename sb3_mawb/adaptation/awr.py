@@ -11,6 +11,7 @@ from numba import njit
 from sb3_mawb.adaptation.measures import COL_N, COL_S, COL_T, WIDTH, read_measure, update_measure, variant_code
 from sb3_mawb.bases.adaptive import GrowingBasis, TraceLike, support_length
 from sb3_mawb.bases.atoms import atom_value
+from sb3_mawb.wavelets import KIND_BSPLINE, bspline_value
 
 #: measure slots of a basis function: relevance (eq. 4.1), observed error (eq. 4.6), absolute error (eq. 4.5)
 RHO, OBSERVED, ABSOLUTE = 0, 1, 2
@@ -169,6 +170,9 @@ def _awr_update(
     best = -1
     best_score = -np.inf
     root2 = math.sqrt(2.0)
+    # B-splines (the usual family) are evaluated directly: through atom_value each value costs ~15 ns more
+    spline = fam_ints[0, 0] == KIND_BSPLINE
+    order = fam_ints[0, 1]
     for j in range(n):
         i = idx[j]
         v = val[j] * t_mscale[i]  # the normal function's value (section 5.3)
@@ -185,13 +189,20 @@ def _awr_update(
             d = a_dim[a]
             res = a_res[a]
             k = a_k[a]
-            parent = a_c[a] * atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, 0, res * s[d] - k)
+            u0 = res * s[d] - k
+            if spline:
+                parent = a_c[a] * bspline_value(order, u0)
+            else:
+                parent = a_c[a] * atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, 0, u0)
             if parent == 0.0:
                 continue
             c_child = a_c[a] if binary else a_c[a] * root2
             u = 2.0 * res * s[d] - 2.0 * k
             for t in range(mask_len):
-                cv = atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, 0, u - t)
+                if spline:
+                    cv = bspline_value(order, u - t)
+                else:
+                    cv = atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, 0, u - t)
                 if cv != 0.0:
                     update_measure(child_stats, cs + q * mask_len + t, 0, delta * v / parent * c_child * cv, eps)
         if splittable:

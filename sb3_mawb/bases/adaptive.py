@@ -12,7 +12,7 @@ from numba import njit
 
 from sb3_mawb.bases.atoms import FamilyTable, active_translations, atom_value
 from sb3_mawb.bases.base import Basis
-from sb3_mawb.wavelets import KIND_PERIODIC, Family
+from sb3_mawb.wavelets import KIND_BSPLINE, KIND_PERIODIC, Family, bspline_value
 
 
 class TraceLike(Protocol):
@@ -195,11 +195,16 @@ def _stamp_atoms(
         k_lo = g_klo[g]
         k_first = max(k_first, k_lo)
         k_last = min(k_last, k_lo + g_width[g] - 1)
+        spline = fam_ints[fam, 0] == KIND_BSPLINE  # direct B-spline calls are ~4x cheaper than atom_value's
+        order = fam_ints[fam, 1]
         for k in range(k_first, k_last + 1):
             a = g_atoms[g_off[g] + k - k_lo]
             if a < 0:
                 continue
-            v = atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, fam, u0 - k)
+            if spline:
+                v = bspline_value(order, u0 - k)
+            else:
+                v = atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, fam, u0 - k)
             if v != 0.0:
                 a_stamp[a] = query_id
                 a_value[a] = a_vc[a] * v

@@ -11,7 +11,7 @@ from numba import njit
 
 from sb3_mawb.bases.atoms import FamilyTable, active_translations, atom_value
 from sb3_mawb.bases.base import FixedBasis
-from sb3_mawb.wavelets import KIND_PERIODIC, Family
+from sb3_mawb.wavelets import KIND_BSPLINE, KIND_PERIODIC, Family, bspline_value
 
 
 @dataclass(frozen=True)
@@ -171,12 +171,17 @@ def _tensor_active(
                 k_first, k_last = active_translations(fam_ints, fam_floats, fam, u0)
                 k_first = max(k_first, k_lo)
                 k_last = min(k_last, k_lo + n_full - 1)
+            spline = fam_ints[fam, 0] == KIND_BSPLINE  # direct B-spline calls are ~4x cheaper than atom_value's
+            order = fam_ints[fam, 1]
             m = 0
             for k in range(k_first, k_last + 1):
                 li = local[b, d, k - k_lo]
                 if li < 0:
                     continue
-                v = atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, fam, u0 - k)
+                if spline:
+                    v = bspline_value(order, u0 - k)
+                else:
+                    v = atom_value(fam_ints, fam_floats, fam_tables, fam_lengths, fam, u0 - k)
                 if v != 0.0:
                     act_k[d, m] = li * stride[b, d]
                     act_v[d, m] = c * v
