@@ -240,6 +240,9 @@ COMPARISONS: dict[str, list[tuple[str, str, str]]] = {
         ("AWR vs. fixed basis (B-splines, s1)", "B-spline AWR s1", "B-spline fixed s1"),
         ("AWR vs. fixed basis (tiles, s1)", "tiles AWR s1", "tiles fixed s1"),
         ("B-splines vs. tile coding (AWR)", "B-spline AWR s1", "tiles AWR s1"),
+        # section 5.4: "AWR achieves the performance of an appropriately scaled fixed basis" (scale 2, from scale 1)
+        ("AWR s1 vs. fixed basis s2 (B-splines)", "B-spline AWR s1", "B-spline fixed s2"),
+        ("AWR s1 vs. fixed basis s2 (tiles)", "tiles AWR s1", "tiles fixed s2"),
     ],
     "ch6": [
         *[(f"IBFDD vs. IFDD (s{j})", f"IBFDD B-spline s{j}", f"IFDD s{j}") for j in (1, 2)],
