@@ -226,9 +226,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
 
     def _select(self, idx: np.ndarray, val: np.ndarray, n: int) -> int:
         u_explore, u_pick = self._step.two_uniforms()
-        return select_action(
-            self.extractor.weights, idx, val, n, self.exploration_rate, u_explore, u_pick, self._step.q
-        )
+        return select_action(self._ext.weights, idx, val, n, self.exploration_rate, u_explore, u_pick, self._step.q)
 
     def _update(self, reward: float, n1: int, a1: int, bootstrap: bool, end_episode: bool) -> int:
         """The Sarsa(lambda) update of the current transition, then adaptation; return the (refreshed) count of
