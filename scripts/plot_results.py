@@ -113,6 +113,52 @@ def plot_curves(df: pd.DataFrame, out: Path) -> list[Path]:
     return written
 
 
+def plot_panels(df: pd.DataFrame, out: Path, max_lines: int = 6) -> list[Path]:
+    """One figure per adaptive experiment (and per starting scale when it has more than ``max_lines``
+    configurations): a column per domain, mean return per episode (top) and mean basis size (bottom), both with
+    s.e. bands, and a dotted line where the basis is frozen. Returns the files."""
+    written: list[Path] = []
+    ret = curves(df, "return")
+    size = curves(df, "n_basis")
+    for experiment, part in ret.groupby("experiment", sort=False):
+        if experiment in ("ch3", "scaling"):
+            continue
+        domains = list(dict.fromkeys(part["domain"]))
+        configs = list(dict.fromkeys(part["config"]))
+        if len(configs) > max_lines:
+            groups: dict[str, list[str]] = {}
+            for c in configs:
+                groups.setdefault(c.split()[-1], []).append(c)
+        else:
+            groups = {"": configs}
+        frozen = df[df["experiment"] == experiment]
+        for group, labels in groups.items():
+            fig, axes = plt.subplots(2, len(domains), figsize=(min(4.6 * len(domains), 18.0), 6.4), squeeze=False)
+            for col, domain in enumerate(domains):
+                for row, data in enumerate((ret, size)):
+                    ax = axes[row, col]
+                    sub = data[(data["experiment"] == experiment) & (data["domain"] == domain)]
+                    for label in labels:
+                        _band(ax, sub[sub["config"] == label], label)
+                    ax.axvline(20.5, color="k", ls=":", lw=0.8)
+                    ax.grid(alpha=0.3)
+                    ax.set_xlabel("episode")
+                n_runs = int(frozen[frozen["domain"] == domain].groupby("config")["seed"].nunique().min())
+                axes[0, col].set_title(f"{domain} ({n_runs} runs)")
+                axes[0, col].set_ylabel("return (mean ± s.e.)")
+                axes[1, col].set_ylabel("basis functions (mean ± s.e.)")
+            axes[0, 0].legend(fontsize=7)
+            fig.suptitle(
+                f"{experiment}{' starting scale ' + group[1:] if group else ''}: 20 adaptive episodes, then frozen"
+            )
+            fig.tight_layout()
+            path = out / f"{experiment}{'_' + group if group else ''}_panels.png"
+            fig.savefig(path, dpi=72)
+            plt.close(fig)
+            written.append(path)
+    return written
+
+
 def scaling_fit(df: pd.DataFrame) -> tuple[pd.DataFrame, float]:
     """The scaling sweep per dimension D (``n_lanes + 1``): mean/s.e. of a run's total wall time and final
     return, and the exponent ``p`` of the least-squares fit ``log time = p log D + c`` (figures 7.15, 7.16)."""
@@ -298,7 +344,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args(argv)
     df = load(args.results)
     args.out.mkdir(parents=True, exist_ok=True)
-    figures = plot_curves(df, args.out)
+    figures = plot_curves(df, args.out) + plot_panels(df, args.out)
     scaling_figures, scaling_table = plot_scaling(df, args.out)
     text = "\n\n".join(
         t
