@@ -176,7 +176,7 @@ def test_verdict_and_scaling_fit() -> None:
     assert per["final_return"].tolist() == [-10.0, -20.0, -40.0]
 
 
-def test_comparison_verdict_names_the_subject_and_sizes_table() -> None:
+def test_comparison_verdict_names_the_subject_and_sizes_table(tmp_path: Path) -> None:
     # ch7 MAWB s1 vs IBFDD s1 on one domain, 2 seeds x 2 episodes; the last episode counts (--last 1)
     rows = [
         ("ch7", "MountainCar-v0", label, s, e, base + 2.0 * s + e, 200, n + 10 * e, 1.0)
@@ -191,6 +191,9 @@ def test_comparison_verdict_names_the_subject_and_sizes_table() -> None:
     sizes = plot_results.table_sizes(df)
     # the basis size after episode 1: MAWB 50 in both runs, IBFDD 30
     assert "| MAWB s1 | 50 ± 0 |" in sizes and "| IBFDD s1 | 30 ± 0 |" in sizes
+    # two configurations (<= 6): one panel figure for the experiment
+    assert [p.name for p in plot_results.plot_panels(df, tmp_path)] == ["ch7_panels.png"]
+    assert (tmp_path / "ch7_panels.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_lstd_solves_the_ridge_system_and_a_known_chain() -> None:
