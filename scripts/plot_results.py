@@ -133,7 +133,9 @@ def plot_panels(df: pd.DataFrame, out: Path, max_lines: int = 6) -> list[Path]:
             groups = {"": configs}
         frozen = df[df["experiment"] == experiment]
         for group, labels in groups.items():
-            fig, axes = plt.subplots(2, len(domains), figsize=(min(4.6 * len(domains), 18.0), 6.4), squeeze=False)
+            fig, axes = plt.subplots(
+                2, len(domains), figsize=(min(max(4.6 * len(domains), 7.0), 18.0), 6.4), squeeze=False
+            )
             for col, domain in enumerate(domains):
                 for row, data in enumerate((ret, size)):
                     ax = axes[row, col]
@@ -143,8 +145,12 @@ def plot_panels(df: pd.DataFrame, out: Path, max_lines: int = 6) -> list[Path]:
                     ax.axvline(20.5, color="k", ls=":", lw=0.8)
                     ax.grid(alpha=0.3)
                     ax.set_xlabel("episode")
-                n_runs = int(frozen[frozen["domain"] == domain].groupby("config")["seed"].nunique().min())
-                axes[0, col].set_title(f"{domain} ({n_runs} runs)")
+                counts = frozen[frozen["domain"] == domain].groupby("config")["seed"].nunique()
+                lo, hi = int(counts.min()), int(counts.max())
+                axes[0, col].set_title(f"{domain} ({lo if lo == hi else f'{lo}-{hi}'} runs)")
+                sizes = size[(size["experiment"] == experiment) & (size["domain"] == domain)]["mean"]
+                if sizes.max() > 50 * sizes.min():
+                    axes[1, col].set_yscale("log")
                 axes[0, col].set_ylabel("return (mean ± s.e.)")
                 axes[1, col].set_ylabel("basis functions (mean ± s.e.)")
             axes[0, 0].legend(fontsize=7)
