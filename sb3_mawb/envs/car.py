@@ -10,6 +10,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from sb3_mawb.envs.rendering import BLUE, GREY, RED, WHITE, Canvas
+
 #: Action indices shared by both versions of the domain.
 LANE_LEFT, IDLE, LANE_RIGHT = 0, 1, 2
 
@@ -284,7 +286,7 @@ class NLaneCarEnv(gym.Env):
     * v0: initial version.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(
         self,
@@ -296,10 +298,10 @@ class NLaneCarEnv(gym.Env):
         sensor_range: float = 150.0,
         render_mode: str | None = None,
     ) -> None:
-        if render_mode is not None:
+        if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(
-                f"NLaneCarEnv does not render, got render_mode={render_mode!r}; use NLaneCarHighway-v0 with "
-                "render_mode='rgb_array' for pictures."
+                f"NLaneCarEnv got render_mode={render_mode!r}; allowed: None or 'rgb_array' (a schematic top "
+                "view; NLaneCarHighway-v0 renders with highway-env)."
             )
         self.render_mode = render_mode
         self.domain = CarDomain(n_lanes, agent_speed, traffic_speed_range, traffic_density, min_gap, sensor_range)
@@ -344,3 +346,20 @@ class NLaneCarEnv(gym.Env):
         obs = self.domain.observe(self._rel, self._lane_position)
         reward = self.domain.reward(self._lane_position, collided)
         return obs, reward, False, False, {"collision": collided, "lane_position": self._lane_position}
+
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"``: a schematic top view, lanes left to right (shoulders grey), the road
+        from 30 m behind the agent to the sensor range ahead, traffic blue, the agent red."""
+        if self.render_mode != "rgb_array":
+            return None
+        n = self.n_lanes
+        ahead = self.domain.sensor_range
+        canvas = Canvas((300, 12 * (n + 2)), (0.0, n + 2.0, -RECYCLE_BEHIND, ahead), background=GREY)
+        canvas.rect(1.0, -RECYCLE_BEHIND, n + 1.0, ahead, WHITE)
+        for lane in range(n):
+            for rel in self._rel[lane]:
+                if np.isfinite(rel) and -RECYCLE_BEHIND <= rel <= ahead:
+                    canvas.rect(lane + 1.2, rel - CAR_LENGTH / 2, lane + 1.8, rel + CAR_LENGTH / 2, BLUE)
+        p = self._lane_position
+        canvas.rect(p + 0.2, -CAR_LENGTH / 2, p + 0.8, CAR_LENGTH / 2, RED)
+        return canvas.image

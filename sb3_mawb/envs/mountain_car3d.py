@@ -9,6 +9,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from sb3_mawb.envs.rendering import GREEN, RED, Canvas
+
 
 class MountainCar3DEnv(gym.Env):
     """
@@ -89,15 +91,15 @@ class MountainCar3DEnv(gym.Env):
 
     ```
 
-    ``render_mode`` is accepted for gymnasium compatibility; this environment has no renderer, so only
-    ``None`` is allowed.
+    ``render_mode="rgb_array"`` draws the valley from above (height ``sin(3x) + sin(3y)`` shaded), the goal
+    corner and the car.
 
     ## Version History
 
     * v0: Initial version.
     """
 
-    metadata = {"render_modes": [], "render_fps": 30}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     MIN_POSITION = -1.2
     MAX_POSITION = 0.6
@@ -111,12 +113,9 @@ class MountainCar3DEnv(gym.Env):
     ACTION_FORCES = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))
 
     def __init__(self, render_mode: str | None = None) -> None:
-        """Build the environment; ``render_mode`` must be None (there is no renderer)."""
-        if render_mode is not None:
-            raise ValueError(
-                f"MountainCar3DEnv got render_mode={render_mode!r}, but it has no renderer; "
-                "allowed: None. Pass render_mode=None (or omit it)."
-            )
+        """Build the environment; ``render_mode`` is None or ``"rgb_array"``."""
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"MountainCar3DEnv got render_mode={render_mode!r}; allowed: None or 'rgb_array'.")
         self.render_mode = render_mode
         low = np.array([self.MIN_POSITION, self.MIN_POSITION, -self.MAX_SPEED, -self.MAX_SPEED], np.float32)
         self.observation_space = spaces.Box(
@@ -160,3 +159,18 @@ class MountainCar3DEnv(gym.Env):
         )
         self.state = np.array([positions[0], positions[1], 0.0, 0.0], dtype=np.float64)
         return self.state.astype(np.float32), {}
+
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"``: a 300 x 300 top view of the valley, the goal corner and the car."""
+        if self.render_mode != "rgb_array":
+            return None
+        lo, hi = self.MIN_POSITION, self.MAX_POSITION
+        canvas = Canvas((300, 300), (lo, hi, lo, hi))
+        grid = np.linspace(lo, hi, 300)
+        height = np.sin(3 * grid)[None, :] + np.sin(3 * grid[::-1])[:, None]  # rows run from y = hi down
+        shade = (90 + 80 * (height - height.min()) / (height.max() - height.min())).astype(np.uint8)
+        canvas.image[:] = shade[:, :, None]
+        canvas.rect(self.GOAL_POSITION, self.GOAL_POSITION, hi, hi, GREEN)
+        if self.state is not None:
+            canvas.disc(float(self.state[0]), float(self.state[1]), 0.02 * (hi - lo), RED)
+        return canvas.image

@@ -8,6 +8,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from sb3_mawb.envs.rendering import BLACK, GREEN, RED, Canvas
+
 
 def segments_intersect(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
     """Whether the closed segments ``pq`` and ``ab`` share a point (touching counts as intersecting).
@@ -124,7 +126,7 @@ class DiscontinuousRoomEnv(gym.Env):
     * v0: Initial version.
     """
 
-    metadata = {"render_modes": [], "render_fps": 30}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     #: Unit displacement (dx, dy) of each action: right, left, up, down.
     ACTION_DIRECTIONS = ((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0))
@@ -144,12 +146,9 @@ class DiscontinuousRoomEnv(gym.Env):
         goal_radius: float = 0.75,
         render_mode: str | None = None,
     ) -> None:
-        """Build the room; see the Arguments section. ``render_mode`` must be None (there is no renderer)."""
-        if render_mode is not None:
-            raise ValueError(
-                f"DiscontinuousRoomEnv got render_mode={render_mode!r}, but it has no renderer; "
-                "allowed: None. Pass render_mode=None (or omit it)."
-            )
+        """Build the room; see the Arguments section. ``render_mode`` is None or ``"rgb_array"``."""
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"DiscontinuousRoomEnv got render_mode={render_mode!r}; allowed: None or 'rgb_array'.")
         if not (width > 0 and height > 0):
             raise ValueError(f"room size must be positive, got width={width}, height={height}.")
         if not 0 < wall_x < width:
@@ -225,3 +224,15 @@ class DiscontinuousRoomEnv(gym.Env):
         offset = self.np_random.uniform(-self.start_noise, self.start_noise, size=2)
         self.position = np.clip(self.start + offset, self._low, self._high)
         return self.position.astype(np.float32), {}
+
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"``: a 300 x 300 picture of the room, wall and gap, goal and agent."""
+        if self.render_mode != "rgb_array":
+            return None
+        canvas = Canvas((300, 300), (0.0, self.width, 0.0, self.height))
+        thickness = 0.01 * self.width
+        for a, b in self.walls:
+            canvas.rect(a[0] - thickness, a[1], b[0] + thickness, b[1], BLACK)
+        canvas.disc(self.goal[0], self.goal[1], self.goal_radius, GREEN)
+        canvas.disc(self.position[0], self.position[1], 0.015 * self.width, RED)
+        return canvas.image
