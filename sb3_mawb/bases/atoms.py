@@ -53,7 +53,13 @@ def atom_value(
     fam: int,
     u: float,
 ) -> float:
-    """Unnormalised ``f(u)`` of family ``fam``; the caller passes ``u = r * (x + shift) - k``."""
+    """Unnormalised ``f(u)`` of family ``fam``; the caller passes ``u = r * (x + shift) - k``.
+
+    The per-step kernels (tensor and adaptive active sets, AWR) hoist ``kind == KIND_BSPLINE`` and the order out
+    of their loops and call ``bspline_value`` directly, falling back to this function for tabulated families.
+    Measured on the AWR kernel at 26 active functions: 10.8 us through this function, 4.2 us through an inlined
+    wrapper that takes the branch, 2.7 us with the branch written in the kernel; so the branch stays there.
+    """
     kind = fam_ints[fam, 0]
     if kind == KIND_BSPLINE:
         return bspline_value(fam_ints[fam, 1], u)
