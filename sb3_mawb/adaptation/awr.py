@@ -8,7 +8,16 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from sb3_mawb.adaptation.measures import COL_N, COL_S, COL_T, WIDTH, read_measure, update_measure, variant_code
+from sb3_mawb.adaptation.measures import (
+    COL_N,
+    COL_S,
+    COL_T,
+    WIDTH,
+    check_decay,
+    read_measure,
+    update_measure,
+    variant_code,
+)
 from sb3_mawb.bases.adaptive import GrowingBasis, TraceLike, support_length
 from sb3_mawb.bases.atoms import atom_value
 from sb3_mawb.wavelets import KIND_BSPLINE, bspline_value
@@ -41,13 +50,11 @@ class AWR:
     def __init__(self, basis: GrowingBasis, split_tolerance: float, relevance: str = "both", decay: float = 0.99):
         if basis.family.mask is None:
             raise ValueError(f"AWR needs a refinable family (a two-scale mask); {basis.family.name!r} has none.")
-        if not 0.0 <= decay < 1.0:
-            raise ValueError(f"decay must be in [0, 1), got {decay}.")
         self.basis = basis
         self.split_tolerance = float(split_tolerance)
         self.relevance = relevance
         self.variant = variant_code(relevance)
-        self.decay = float(decay)
+        self.decay = check_decay(decay)
         self.mask_len = len(basis.family.mask)
         cap = basis.capacity
         self.stats = np.zeros((cap, 3 * WIDTH))

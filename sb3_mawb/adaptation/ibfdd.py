@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from sb3_mawb.adaptation.measures import WIDTH, read_measure, update_measure, variant_code
+from sb3_mawb.adaptation.measures import WIDTH, check_decay, read_measure, update_measure, variant_code
 from sb3_mawb.bases.adaptive import GrowingBasis, TileSet, TraceLike
 
 
@@ -35,13 +35,11 @@ class IBFDD:
         self, basis: GrowingBasis, conjunction_tolerance: float, relevance: str = "both", decay: float = 0.99,
         initial_partners_only: bool = False,
     ) -> None:  # fmt: skip
-        if not 0.0 <= decay < 1.0:
-            raise ValueError(f"decay must be in [0, 1), got {decay}.")
         self.basis = basis
         self.conjunction_tolerance = float(conjunction_tolerance)
         self.relevance = relevance
         self.variant = variant_code(relevance)
-        self.decay = float(decay)
+        self.decay = check_decay(decay)
         self.initial_partners_only = bool(initial_partners_only)
         self.candidates = TileSet(basis.atoms)
         self.stats = np.zeros((64, WIDTH))

@@ -21,6 +21,13 @@ def variant_code(name: str) -> int:
     return VARIANTS[name]
 
 
+def check_decay(decay: float) -> float:
+    """The EWMA weight ``eps`` of eq. 4.4 as a float; a ValueError unless ``0 <= eps < 1``."""
+    if not 0.0 <= decay < 1.0:
+        raise ValueError(f"decay must be in [0, 1), got {decay}.")
+    return float(decay)
+
+
 @njit(cache=True)
 def update_measure(stats: np.ndarray, row: int, col: int, x: float, eps: float) -> None:
     """Add the sample ``x`` to the measure at ``stats[row, col:col+3]``: ``T += 1``, ``S += x``, ``N = eps N + x``."""
