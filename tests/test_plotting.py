@@ -57,3 +57,59 @@ def test_value_grid_needs_two_dims() -> None:
     )
     with pytest.raises(ValueError, match="2-D"):
         value_grid(m)
+
+
+def _plot_basis_main(monkeypatch: pytest.MonkeyPatch, *args: str) -> None:
+    import sys
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
+    import plot_basis
+
+    monkeypatch.setattr(sys, "argv", ["plot_basis.py", *args])
+    plot_basis.main()
+
+
+def test_plot_basis_script_histogram_of_a_4d_domain(
+    monkeypatch: pytest.MonkeyPatch, tmp_path, capsys: pytest.CaptureFixture
+) -> None:
+    out = tmp_path / "hist.png"
+    _plot_basis_main(
+        monkeypatch, "--env", "NLaneCar-v0", "--env-kwargs", "n_lanes=3", "--scale", "0", "--gamma", "0.99",
+        "--split-tolerance", "2.0", "--conjunction-tolerance", "1.0", "--adaptive-episodes", "2",
+        "--histogram", str(out),
+    )  # fmt: skip
+    printed = capsys.readouterr().out
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the script's model is the one these settings make in-process: same seed, same basis
+    import gymnasium as gym
+
+    from sb3_mawb.callbacks import AdaptationSchedule
+
+    model = AdaptiveLinearSarsa(
+        "WaveletPolicy", gym.make("NLaneCar-v0", n_lanes=3), gamma=0.99, seed=0,
+        policy_kwargs=dict(features_extractor_kwargs=dict(
+            basis="mawb", family="bspline", order=2, scale=0, split_tolerance=2.0, conjunction_tolerance=1.0
+        )),
+    )  # fmt: skip
+    model.learn(2000, callback=AdaptationSchedule(n_episodes=2))  # the car's episodes are 1000 steps
+    basis = model.policy.features_extractor.basis
+    assert f"mawb after 2 episodes: {basis.n_basis} functions ({basis.n_splits} splits" in printed
+    assert basis.n_basis > 4 * 3  # it grew from the 4 x 3 scale-0 atoms
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("--env", "Acrobot4D-v0", "--out", "x.png"), "--out draws 2-D domains; Acrobot4D-v0 observes 4"),
+        (("--env", "Acrobot4D-v0"), "pass --histogram PATH"),
+        (("--env", "NLaneCar-v0", "--env-kwargs", "n_lanes", "--histogram", "h.png"), "KEY=VALUE items"),
+    ],
+)
+def test_plot_basis_script_refuses_before_training(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture, args: tuple[str, ...], message: str
+) -> None:
+    with pytest.raises(SystemExit) as exc:
+        _plot_basis_main(monkeypatch, *args)
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
