@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
 
 from sb3_mawb import AdaptiveLinearSarsa
 
@@ -47,7 +48,7 @@ def test_bspline_mountain_car_improves() -> None:
         returns = np.array(record.returns)
         assert len(returns) >= 55, f"seed {seed}: only {len(returns)} episodes in {N_STEPS} steps"
         assert returns[-10:].mean() > returns[:10].mean()
-        env = gym.make("MountainCar-v0")
+        env = Monitor(gym.make("MountainCar-v0"))
         env.reset(seed=100 + seed)
         mean, _ = evaluate_policy(model, env, n_eval_episodes=10, deterministic=True)
         assert mean > -170.0, f"seed {seed}: greedy return {mean}"
