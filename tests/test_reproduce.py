@@ -56,7 +56,7 @@ def test_grids_cover_the_thesis_experiments() -> None:
     per-action/shared comparisons double ch7 and the car."""
     counts = {e: len(experiments.grid(e)) for e in experiments.EXPERIMENTS}
     assert counts == {
-        "ch3": 19 * 5, "ch5": 6 * 5, "ch6": 8 * 5, "ch7": 4 * 5, "car": 6, "ch7_modes": 2 * 4 * 5, "car_modes": 2 * 6,
+        "ch3": 19 * 5, "ch5": 6 * 5, "ch6": 8 * 5, "ch7": 4 * 5, "ch7_tiles": 4 * 5, "car": 6, "ch7_modes": 2 * 4 * 5, "car_modes": 2 * 6,
         "scaling": 10,
     }  # fmt: skip
     sweep = experiments.grid("scaling")
@@ -72,15 +72,18 @@ def test_grids_cover_the_thesis_experiments() -> None:
 
 def test_tile_bases_start_with_2j_plus_2_tiles_per_dimension() -> None:
     """Section 5.4: at scale j every tile basis has 2^j + 2 tiles per dimension -- fixed (16 = 4^2, 36 = 6^2 on a
-    2-D domain), AWR (the full tensor product, 16) and IBFDD (the 2 x 4 or 2 x 6 one-dimensional atoms)."""
+    2-D domain), AWR (the full tensor product, 16) and IBFDD and MAWB (the 2 x 4 or 2 x 6 one-dimensional atoms)."""
     from sb3_mawb.adaptation.factory import make_adaptive_basis
 
-    configs = {c.label: c.extractor_kwargs for c in experiments.grid("ch5") + experiments.grid("ch6")}
+    grids_ = ("ch5", "ch6", "ch7_tiles")
+    configs = {c.label: c.extractor_kwargs for g in grids_ for c in experiments.grid(g)}
     sizes = {}
-    for label in ("tiles AWR s1", "IBFDD tiles s1", "IBFDD tiles s2"):
+    labels = ("tiles AWR s1", "IBFDD tiles s1", "IBFDD tiles s2", "MAWB tiles s1", "MAWB tiles s2")
+    for label in labels:
         kwargs = {k: v for k, v in configs[label].items() if k != "basis"}
         sizes[label] = make_adaptive_basis(2, configs[label]["basis"], **kwargs).n_basis
-    assert sizes == {"tiles AWR s1": 16, "IBFDD tiles s1": 8, "IBFDD tiles s2": 12}
+    assert sizes == dict(zip(labels, (16, 8, 12, 8, 12), strict=True))
+    assert configs["MAWB tiles s1"]["split_tolerance"] == grids.TILES_SPLIT_TOLERANCE
     assert configs["tiles fixed s1"]["n_tiles"] == 4 and configs["tiles fixed s2"]["n_tiles"] == 6
     assert configs["IFDD s1"]["n_tiles"] == 4 and configs["IFDD+ s2"]["n_tiles"] == 6
 

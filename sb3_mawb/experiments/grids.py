@@ -203,6 +203,22 @@ def _mawb_ibfdd(scales: Sequence[int]) -> tuple[Entry, ...]:
     )
 
 
+def _mawb_families(scales: Sequence[int]) -> tuple[Entry, ...]:
+    """Section 7.4.3 ("even in MAWB, B-splines outperform tile coding"): MAWB on order-2 B-splines and on tiles (AWR
+    splitting tiles at :data:`TILES_SPLIT_TOLERANCE`) at each scale."""
+    return tuple(
+        entry
+        for j in scales
+        for entry in (
+            Entry(f"mawb_bspline_s{j}", f"MAWB B-spline s{j}", dict(basis="mawb", **_bspline(j)), _SPLIT + _CONJ),
+            Entry(
+                f"mawb_tiles_s{j}", f"MAWB tiles s{j}",
+                dict(basis="mawb", **_adaptive_tiles(j), split_tolerance=TILES_SPLIT_TOLERANCE), _CONJ,
+            ),
+        )
+    )  # fmt: skip
+
+
 def _modes(entries: Sequence[Entry]) -> tuple[Entry, ...]:
     """Each entry with one growing basis per action (the thesis' form) and with one basis shared by all actions."""
     return tuple(
@@ -227,6 +243,7 @@ GRIDS: dict[str, Experiment] = {
         Experiment("ch5", DOMAINS, CH5_ENTRIES, ADAPTIVE_PROTOCOL),
         Experiment("ch6", DOMAINS, CH6_ENTRIES, ADAPTIVE_PROTOCOL),
         Experiment("ch7", DOMAINS, _mawb_ibfdd((1, 2)), ADAPTIVE_PROTOCOL),
+        Experiment("ch7_tiles", DOMAINS, _mawb_families((1, 2)), ADAPTIVE_PROTOCOL),
         # MAWB vs IBFDD on the 19-lane car at scales 0, 1, 2 (section 7.4.6)
         Experiment(
             "car", ("NLaneCar-v0",), _mawb_ibfdd((0, 1, 2)),
