@@ -9,7 +9,7 @@ import numpy as np
 from stable_baselines3 import DQN
 
 from sb3_mawb import AdaptiveLinearSarsa
-from sb3_mawb.experiments.throughput import bare_rate, learn_rate, vecenv_rate
+from sb3_mawb.experiments.throughput import bare_rate, floor_rate, learn_rate, vecenv_rate
 
 #: name -> features_extractor_kwargs of the AdaptiveLinearSarsa configurations measured
 CONFIGS: dict[str, dict] = {
@@ -26,6 +26,9 @@ CONFIGS: dict[str, dict] = {
     ),
 }
 BARE, LIMIT = "bare env (random actions)", "VecEnv limit (random actions)"
+#: the floor row: the limit plus SB3's callback calls and entering the step's compiled calls (no work), for this basis
+FLOOR_CONFIG = "bspline o2 s2"
+FLOOR = f"floor for {FLOOR_CONFIG}: limit + callbacks + entering the 3 compiled calls"
 
 
 def main() -> None:
@@ -41,13 +44,18 @@ def main() -> None:
     print("| env | learner | steps/s | ratio to VecEnv limit | ratio to bare env | basis functions at the end |")
     print("|---|---|---:|---:|---:|---:|")
     for env_id in args.envs:
-        rows: dict[str, list[tuple[float, int]]] = {BARE: [], LIMIT: []}
+        rows: dict[str, list[tuple[float, int]]] = {BARE: [], LIMIT: [], FLOOR: []}
         rows.update({f"AdaptiveLinearSarsa {name}": [] for name in args.configs})
         if args.dqn_steps:
             rows["SB3 DQN"] = []
         for _ in range(args.repeats):  # interleave so that machine noise hits every row alike
             rows[BARE].append((bare_rate(env_id, args.steps, args.seed), 0))
             rows[LIMIT].append((vecenv_rate(env_id, args.steps, args.seed), 0))
+            floor_model = partial(
+                AdaptiveLinearSarsa, "WaveletPolicy", env_id, seed=args.seed,
+                policy_kwargs=dict(features_extractor_kwargs=CONFIGS[FLOOR_CONFIG]),
+            )  # fmt: skip
+            rows[FLOOR].append((floor_rate(floor_model, args.steps, args.seed), 0))
             for name in args.configs:
                 kwargs = CONFIGS[name]
                 sarsa = partial(
