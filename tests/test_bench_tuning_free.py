@@ -10,17 +10,14 @@ import pytest
 
 from sb3_mawb.experiments import task_path
 from sb3_mawb.experiments.grids import ADAPTIVE_PROTOCOL
+from helpers import script_module
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture
 def bench(monkeypatch: pytest.MonkeyPatch):  # noqa: ANN201 - a module
-    """The script as a module (scripts/ is not a package, so it goes on sys.path for the import)."""
-    monkeypatch.syspath_prepend(str(ROOT / "scripts"))
-    import bench_tuning_free
-
-    return bench_tuning_free
+    return script_module(monkeypatch, "bench_tuning_free")
 
 
 def test_growth_rows_use_defaults_only(bench) -> None:
