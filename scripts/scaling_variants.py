@@ -58,7 +58,8 @@ def variant_model(variant: str, config: Config, seed: int) -> AdaptiveLinearSars
     if variant == "sweep":
         return make_model(config, seed)
     n_lanes = config.protocol.env_kwargs["n_lanes"]
-    env: gym.Env = Monitor(gym.make(config.domain, n_lanes=n_lanes, max_episode_steps=config.protocol.max_episode_steps))
+    cap = config.protocol.max_episode_steps
+    env: gym.Env = Monitor(gym.make(config.domain, n_lanes=n_lanes, max_episode_steps=cap))
     extractor, algorithm = dict(config.extractor_kwargs), dict(config.algorithm_kwargs)
     if variant == "per_action":
         extractor["per_action"] = True
@@ -84,8 +85,10 @@ def train(variant: str, dims: int, run: int) -> tuple[AdaptiveLinearSarsa, dict[
     schedule = AdaptationSchedule(n_episodes=config.protocol.adaptive_episodes)
     learn_episodes(model, config.protocol.episodes, [schedule, recorder])
     returns = [row[1] for row in recorder.rows]
-    record = dict(variant=variant, dims=dims, run=run, final=returns[-1], last5=float(np.mean(returns[-5:])),
-                  n_basis=int(model.policy.features_extractor.n_basis), seconds=time.perf_counter() - start)  # fmt: skip
+    record = dict(
+        variant=variant, dims=dims, run=run, final=returns[-1], last5=float(np.mean(returns[-5:])),
+        n_basis=int(model.policy.features_extractor.n_basis), seconds=time.perf_counter() - start,
+    )  # fmt: skip
     return model, record
 
 
@@ -106,7 +109,8 @@ def drive(n_lanes: int, policy, seed: int) -> dict[str, float]:  # noqa: ANN001 
         changes += action != IDLE
         positions.append(obs[-1])
         done = terminated or truncated
-    return dict(ret=total, shoulder=shoulder, collisions=collisions, changes=changes, position=float(np.mean(positions)))
+    position = float(np.mean(positions))
+    return dict(ret=total, shoulder=shoulder, collisions=collisions, changes=changes, position=position)
 
 
 def scripted(obs: np.ndarray, env: gym.Env) -> int:
@@ -145,8 +149,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         for dims in args.dims:
             model, _ = train("sweep", dims, 0)
             for seed in (100, 101):
-                policy = lambda obs, env: model.predict(obs, deterministic=True)[0]  # noqa: E731
-                print(json.dumps(dict(dims=dims, seed=seed, **drive(dims - 1, policy, seed))), flush=True)
+                row = drive(dims - 1, lambda obs, env, m=model: m.predict(obs, deterministic=True)[0], seed)
+                print(json.dumps(dict(dims=dims, seed=seed, **row)), flush=True)
         return
     if not args.references:
         for variant in args.variants:

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from helpers import script_module
 
 from sb3_mawb.experiments import task_path
 from sb3_mawb.experiments.grids import ADAPTIVE_PROTOCOL
-from helpers import script_module
 
 ROOT = Path(__file__).resolve().parent.parent
 

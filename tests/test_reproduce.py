@@ -56,8 +56,8 @@ def test_grids_cover_the_thesis_experiments() -> None:
     per-action/shared comparisons double ch7 and the car."""
     counts = {e: len(experiments.grid(e)) for e in experiments.EXPERIMENTS}
     assert counts == {
-        "ch3": 19 * 5, "ch5": 6 * 5, "ch6": 8 * 5, "ch7": 4 * 5, "ch7_tiles": 4 * 5, "car": 6, "ch7_modes": 2 * 4 * 5, "car_modes": 2 * 6,
-        "scaling": 10,
+        "ch3": 19 * 5, "ch5": 6 * 5, "ch6": 8 * 5, "ch7": 4 * 5, "ch7_tiles": 4 * 5, "car": 6,
+        "ch7_modes": 2 * 4 * 5, "car_modes": 2 * 6, "scaling": 10,
     }  # fmt: skip
     sweep = experiments.grid("scaling")
     assert [c.protocol.env_kwargs["n_lanes"] + 1 for c in sweep] == list(range(10, 101, 10))

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import script_module
 
 from sb3_mawb.envs.car import COLLISION_REWARD, OFFROAD_REWARD
-from helpers import script_module
 
 
 @pytest.fixture
