@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import matplotlib
@@ -13,9 +13,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from sb3_mawb.experiments.grids import CH3_GROUPS, COMPARISONS, TABLE_3_6  # noqa: E402
+from sb3_mawb.experiments.grids import CH3_GROUPS, COMPARISONS, GRIDS, TABLE_3_6  # noqa: E402
 from sb3_mawb.experiments.runner import COLUMNS, slug  # noqa: E402
-from sb3_mawb.experiments.stats import VERDICT_SE, verdict  # noqa: E402
+from sb3_mawb.experiments.stats import (  # noqa: E402
+    INSTABILITY_SE,
+    VERDICT_SE,
+    first_episode_dip,
+    instability,
+    mean_se,
+    verdict,
+)
 
 #: where figures go unless --out says otherwise (results/ is not tracked; docs/img only when asked for)
 DEFAULT_OUT = Path("results/plots")
@@ -47,12 +54,35 @@ def final_returns(df: pd.DataFrame, last: int) -> pd.DataFrame:
     return tail.groupby(["experiment", "domain", "config", "seed"])["return"].mean().reset_index()
 
 
-def summary(df: pd.DataFrame, last: int) -> pd.DataFrame:
-    """Per configuration and domain: mean over runs of the last-``last``-episode return, its s.e. and run count."""
-    runs = final_returns(df, last)
-    out = runs.groupby(["experiment", "domain", "config"])["return"].agg(["mean", "std", "count"]).reset_index()
-    out["se"] = out["std"] / np.sqrt(out["count"])
-    return out
+def per_run(df: pd.DataFrame, measure: Callable[[np.ndarray], float]) -> pd.DataFrame:
+    """Per run: ``measure`` of its returns in episode order, as column ``value``."""
+    ordered = df.sort_values("episode")
+    grouped = ordered.groupby(["experiment", "domain", "config", "seed"])["return"]
+    return grouped.apply(lambda x: measure(x.to_numpy())).rename("value").reset_index()
+
+
+def run_table(title: str, runs: pd.DataFrame, column: str, digits: int = 1, mark: str = "") -> str:
+    """A markdown table of one value per run: configurations (rows) by domains (columns), each cell
+    ``mean ± s.e. (n runs)`` (:func:`sb3_mawb.experiments.stats.mean_se`); a cell whose mean exceeds
+    :data:`VERDICT_SE` standard errors above 0 ends with ``mark``.
+
+    :param title: the heading line. :param runs: one row per run with ``domain``, ``config`` and ``column``.
+    :param column: the value. :param digits: decimals shown. :param mark: the suffix of a positive cell.
+    """
+    domains = list(dict.fromkeys(runs["domain"]))
+    lines = [title, "", "| config | " + " | ".join(domains) + " |", "|---|" + "---:|" * len(domains)]
+    for config in dict.fromkeys(runs["config"]):
+        cells = []
+        for d in domains:
+            values = runs[(runs["domain"] == d) & (runs["config"] == config)][column].to_numpy()
+            if len(values) == 0:
+                cells.append("-")
+                continue
+            m, se, n = mean_se(values)
+            suffix = mark if mark and m > VERDICT_SE * se else ""
+            cells.append(f"{m:.{digits}f} ± {se:.{digits}f} ({n}){suffix}")
+        lines.append(f"| {config} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _band(ax: plt.Axes, data: pd.DataFrame, label: str) -> None:
@@ -243,28 +273,49 @@ def table_std(df: pd.DataFrame) -> str:
 
 def table_summary(df: pd.DataFrame, last: int) -> str:
     """Per experiment: mean return over the last ``last`` episodes per config (rows) and domain (columns)."""
-    summ = summary(df, last)
+    runs = final_returns(df, last)
+    return "\n\n".join(
+        run_table(f"### {experiment}: mean return over the last {last} episodes (± s.e. over runs; n runs)", part,
+                  "return")
+        for experiment, part in runs.groupby("experiment", sort=False)
+        if experiment != "scaling"
+    )  # fmt: skip
+
+
+def table_instability(df: pd.DataFrame) -> str:
+    """Per adaptive experiment: the share (in %) of each run's frozen-phase episodes more than
+    :data:`INSTABILITY_SE` standard errors below the run's own mean (:func:`sb3_mawb.experiments.stats.instability`),
+    mean ± s.e. over runs; experiments of :data:`sb3_mawb.experiments.grids.GRIDS` with fewer than 2 frozen
+    episodes have no table."""
     blocks = []
-    for experiment, part in summ.groupby("experiment", sort=False):
-        if experiment == "scaling":
+    for experiment, part in df.groupby("experiment", sort=False):
+        protocol = GRIDS[experiment].protocol if experiment in GRIDS else None
+        if protocol is None or protocol.episodes - protocol.adaptive_episodes < 2 or protocol.adaptive_episodes == 0:
             continue
-        domains = list(dict.fromkeys(part["domain"]))
-        lines = [
-            f"### {experiment}: mean return over the last {last} episodes (± s.e. over runs; n runs)",
-            "",
-            "| config | " + " | ".join(domains) + " |",
-            "|---|" + "---:|" * len(domains),
-        ]
-        for config in dict.fromkeys(part["config"]):
-            cells = []
-            for d in domains:
-                row = part[(part["domain"] == d) & (part["config"] == config)]
-                cells.append(
-                    "-" if row.empty else f"{row['mean'].iat[0]:.1f} ± {row['se'].iat[0]:.1f} ({row['count'].iat[0]})"
-                )
-            lines.append(f"| {config} | " + " | ".join(cells) + " |")
-        blocks.append("\n".join(lines))
+        frozen = part[part["episode"] >= protocol.adaptive_episodes]
+        runs = per_run(frozen, lambda x: 100.0 * instability(x))
+        blocks.append(
+            run_table(
+                f"### {experiment}: % of frozen episodes (episode > {protocol.adaptive_episodes}) more than "
+                f"{INSTABILITY_SE:g} s.e. below the run's own mean (± s.e. over runs; n runs)",
+                runs, "value",
+            )
+        )  # fmt: skip
     return "\n\n".join(blocks)
+
+
+def table_first_episode_dip(df: pd.DataFrame) -> str:
+    """ch3 (section 3.5.2): the first-episode dip per run, the return of episode 2 minus that of episode 1
+    (:func:`sb3_mawb.experiments.stats.first_episode_dip`), mean ± s.e. over runs; "dip" where the mean
+    exceeds :data:`VERDICT_SE` standard errors above 0."""
+    ch3 = df[(df["experiment"] == "ch3") & (df["episode"] < 2)]
+    if ch3.empty:
+        return ""
+    return run_table(
+        f"### ch3: first-episode dip, return of episode 2 minus episode 1 (± s.e. over runs; n runs; dip: > "
+        f"{VERDICT_SE:g} s.e. above 0)",
+        per_run(ch3, first_episode_dip), "value", mark=" dip",
+    )  # fmt: skip
 
 
 def table_sizes(df: pd.DataFrame) -> str:
@@ -275,24 +326,11 @@ def table_sizes(df: pd.DataFrame) -> str:
         return ""
     top = adaptive.groupby(["experiment", "domain", "config", "seed"])["episode"].transform("max")
     last = adaptive[adaptive["episode"] == top]
-    blocks = []
-    for experiment, part in last.groupby("experiment", sort=False):
-        domains = list(dict.fromkeys(part["domain"]))
-        lines = [
-            f"### {experiment}: number of basis functions after the last episode (mean ± s.e. over runs)",
-            "",
-            "| config | " + " | ".join(domains) + " |",
-            "|---|" + "---:|" * len(domains),
-        ]
-        for config in dict.fromkeys(part["config"]):
-            cells = []
-            for d in domains:
-                n = part[(part["domain"] == d) & (part["config"] == config)]["n_basis"].to_numpy(dtype=float)
-                se = np.std(n, ddof=1) / np.sqrt(len(n)) if len(n) > 1 else 0.0
-                cells.append("-" if len(n) == 0 else f"{n.mean():.0f} ± {se:.0f}")
-            lines.append(f"| {config} | " + " | ".join(cells) + " |")
-        blocks.append("\n".join(lines))
-    return "\n\n".join(blocks)
+    return "\n\n".join(
+        run_table(f"### {experiment}: number of basis functions after the last episode (mean ± s.e. over runs; n runs)",
+                  part, "n_basis", digits=0)
+        for experiment, part in last.groupby("experiment", sort=False)
+    )  # fmt: skip
 
 
 def table_comparisons(df: pd.DataFrame, last: int) -> str:
@@ -320,11 +358,10 @@ def table_comparisons(df: pd.DataFrame, last: int) -> str:
                 word, diff, se = verdict(a, b)
                 # the subject of the comparison, as the thesis words it ("AWR better", "B-splines worse")
                 name = title.split()[0] if word != "inconclusive" else ""
-                sa = np.std(a, ddof=1) / np.sqrt(len(a)) if len(a) > 1 else 0.0
-                sb = np.std(b, ddof=1) / np.sqrt(len(b)) if len(b) > 1 else 0.0
+                (ma, sa, _), (mb, sb, _) = mean_se(a), mean_se(b)
                 lines.append(
-                    f"| {title} | {domain} | {(name + ' ' + word).strip()} | {a.mean():.1f} ± {sa:.1f} | "
-                    f"{b.mean():.1f} ± {sb:.1f} | {diff:.1f} ± {se:.1f} |"
+                    f"| {title} | {domain} | {(name + ' ' + word).strip()} | {ma:.1f} ± {sa:.1f} | "
+                    f"{mb:.1f} ± {sb:.1f} | {diff:.1f} ± {se:.1f} |"
                 )
         blocks.append("\n".join(lines))
     return "\n\n".join(blocks)
@@ -350,6 +387,8 @@ def main(argv: Sequence[str] | None = None) -> None:
             table_summary(df, args.last),
             table_sizes(df),
             table_std(df),
+            table_first_episode_dip(df),
+            table_instability(df),
             table_comparisons(df, args.last),
             scaling_table,
         )

@@ -254,7 +254,7 @@ def test_comparison_verdict_names_the_subject_and_sizes_table(tmp_path: Path) ->
     assert "| MAWB vs. IBFDD (s1) | MountainCar-v0 | MAWB better | -98.0 ± 1.0 | -148.0 ± 1.0 | 50.0 ± 1.4 |" in table
     sizes = plot_results.table_sizes(df)
     # the basis size after episode 1: MAWB 50 in both runs, IBFDD 30
-    assert "| MAWB s1 | 50 ± 0 |" in sizes and "| IBFDD s1 | 30 ± 0 |" in sizes
+    assert "| MAWB s1 | 50 ± 0 (2) |" in sizes and "| IBFDD s1 | 30 ± 0 (2) |" in sizes
     # two configurations (<= 6): one panel figure for the experiment
     assert [p.name for p in plot_results.plot_panels(df, tmp_path)] == ["ch7_panels.png"]
     assert (tmp_path / "ch7_panels.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -349,3 +349,27 @@ def test_lstd_features_are_the_basis_dense_evaluation() -> None:
         idx, val = basis.active(s)
         np.testing.assert_array_equal(row[idx], val)
         assert np.count_nonzero(row) == np.count_nonzero(val)
+
+def test_first_episode_dip_and_instability_tables() -> None:
+    # ch3: the first two episodes of two runs per basis; Fourier 600 and 500 better in episode 2, tiles 100 and 50 worse
+    ch3 = [
+        ("ch3", "DiscontinuousRoom-v0", label, s, e, ret, 1000, 36, 1.0)
+        for label, runs in (
+            ("Fourier o3 (4)", ((-1000, -400), (-900, -400))),
+            ("tiles 4", ((-500, -600), (-550, -600))),
+        )
+        for s, pair in enumerate(runs)
+        for e, ret in enumerate(pair)
+    ]
+    # ch7: 40 episodes, frozen from episode 21; run 0 has one drop to 0 in its 20 frozen episodes (5 %), run 1 none
+    ch7 = [
+        ("ch7", "MountainCar-v0", "MAWB s1", s, e, 0.0 if (s, e) == (0, 30) else 10.0, 200, 40, 1.0)
+        for s in (0, 1)
+        for e in range(40)
+    ]
+    df = pd.DataFrame(ch3 + ch7, columns=runner.COLUMNS)
+    dip = plot_results.table_first_episode_dip(df)
+    assert "| Fourier o3 (4) | 550.0 ± 50.0 (2) dip |" in dip and "| tiles 4 | -75.0 ± 25.0 (2) |" in dip
+    unstable = plot_results.table_instability(df)
+    assert "### ch7: % of frozen episodes (episode > 20)" in unstable and "ch3" not in unstable
+    assert "| MAWB s1 | 2.5 ± 2.5 (2) |" in unstable
