@@ -273,6 +273,51 @@ def test_lstd_solves_the_ridge_system_and_a_known_chain() -> None:
     chain = lstd.lstd(eye, -np.ones(5), np.vstack([eye[1:], np.zeros(5)]), gamma=1.0, ridge=0.0)
     np.testing.assert_allclose(chain.weights, [-5, -4, -3, -2, -1], atol=1e-12)
     assert chain.td_residual == pytest.approx(0.0, abs=1e-12)
+    # one-hot features represent V exactly, so the least-squares TD system has the same exact solution
+    brm = lstd.lstd(eye, -np.ones(5), np.vstack([eye[1:], np.zeros(5)]), gamma=1.0, ridge=0.0, residual="brm")
+    np.testing.assert_allclose(brm.weights, [-5, -4, -3, -2, -1], atol=1e-12)
+    assert brm.td_residual == pytest.approx(0.0, abs=1e-12) and brm.relative_residual == pytest.approx(0, abs=1e-12)
+
+
+def test_lstd_zero_and_least_squares_residuals_on_hand_made_samples() -> None:
+    """w = 0 leaves ||r||; the least-squares TD system can only do better; a constant feature absorbs a mean."""
+    rewards = np.array([-1.0, -5.0, -5.0, -1.0])  # Pinball's step costs: sqrt(1 + 25 + 25 + 1) = sqrt(52)
+    phi = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [0.5, 0.0]])
+    phi_next = np.zeros_like(phi)  # every transition terminal: the TD system is phi w = r
+    zero = lstd.lstd(phi, rewards, phi_next, gamma=1.0, residual="zero")
+    assert zero.td_residual == pytest.approx(np.sqrt(52.0)) and zero.relative_residual == pytest.approx(1.0)
+    assert (zero.weights == 0).all() and zero.residual == "zero"
+    brm = lstd.lstd(phi, rewards, phi_next, gamma=1.0, ridge=0.0, residual="brm")
+    np.testing.assert_allclose(brm.weights, np.linalg.lstsq(phi, rewards, rcond=None)[0], atol=1e-12)
+    assert brm.td_residual < zero.td_residual
+    # terminal transitions make LSTD and the least-squares TD system the same normal equations
+    td = lstd.lstd(phi, rewards, phi_next, gamma=1.0, ridge=0.0, residual="td")
+    np.testing.assert_allclose(td.weights, brm.weights, atol=1e-12)
+    # a chain of 3 states, one constant feature, gamma 1: r = 2, 4, 6 with s' = s (phi - phi' = 0) leaves ||r||
+    # under every w, and the ridge picks w = 0
+    ones = np.ones((3, 1))
+    same = lstd.lstd(ones, np.array([2.0, 4.0, 6.0]), ones, gamma=1.0, ridge=0.01, residual="brm")
+    assert same.td_residual == pytest.approx(np.sqrt(56.0)) and same.weights == pytest.approx([0.0])
+    with pytest.raises(ValueError, match="residual must be one of"):
+        lstd.lstd(phi, rewards, phi_next, gamma=1.0, residual="bellman")
+
+
+def test_lstd_state_action_features_put_each_sample_in_its_action_block() -> None:
+    from sb3_mawb.bases import make_fixed_basis
+
+    samples = lstd.collect("MountainCar-v0", n_samples=30, chain_length=10)
+    basis = make_fixed_basis(2, **lstd.LSTD_BASES["B-splines"])
+    phi_s, next_s = lstd.features(basis, samples, "state")
+    phi, phi_next = lstd.features(basis, samples, "state_action")
+    assert samples.n_actions == 3 and phi.shape == phi_next.shape == (30, 3 * 36)
+    for i, a in enumerate(samples.actions):
+        blocks = phi[i].reshape(3, 36)
+        np.testing.assert_array_equal(blocks[a], phi_s[i])
+        assert not np.delete(blocks, a, axis=0).any()
+        # the random policy's expectation over the next action: a third of the state features in every block
+        np.testing.assert_allclose(phi_next[i].reshape(3, 36), np.tile(next_s[i] / 3, (3, 1)), atol=1e-15)
+    with pytest.raises(ValueError, match="features must be one of"):
+        lstd.features(basis, samples, "action")
 
 
 def test_lstd_table_small_sample() -> None:
@@ -349,6 +394,7 @@ def test_lstd_features_are_the_basis_dense_evaluation() -> None:
         idx, val = basis.active(s)
         np.testing.assert_array_equal(row[idx], val)
         assert np.count_nonzero(row) == np.count_nonzero(val)
+
 
 def test_first_episode_dip_and_instability_tables() -> None:
     # ch3: the first two episodes of two runs per basis; Fourier 600 and 500 better in episode 2, tiles 100 and 50 worse
