@@ -305,14 +305,14 @@ def table_instability(df: pd.DataFrame) -> str:
 
 
 def table_first_episode_dip(df: pd.DataFrame) -> str:
-    """ch3 (section 3.5.2): the first-episode dip per run, the return of episode 2 minus that of episode 1
+    """ch3 (section 3.5.2): the first-episode dip per run, the return of episode 1 minus that of episode 2
     (:func:`sb3_mawb.experiments.stats.first_episode_dip`), mean ± s.e. over runs; "dip" where the mean
     exceeds :data:`VERDICT_SE` standard errors above 0."""
     ch3 = df[(df["experiment"] == "ch3") & (df["episode"] < 2)]
     if ch3.empty:
         return ""
     return run_table(
-        f"### ch3: first-episode dip, return of episode 2 minus episode 1 (± s.e. over runs; n runs; dip: > "
+        f"### ch3: first-episode dip, return of episode 1 minus episode 2 (± s.e. over runs; n runs; dip: > "
         f"{VERDICT_SE:g} s.e. above 0)",
         per_run(ch3, first_episode_dip), "value", mark=" dip",
     )  # fmt: skip

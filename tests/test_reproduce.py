@@ -397,12 +397,12 @@ def test_lstd_features_are_the_basis_dense_evaluation() -> None:
 
 
 def test_first_episode_dip_and_instability_tables() -> None:
-    # ch3: the first two episodes of two runs per basis; Fourier 600 and 500 better in episode 2, tiles 100 and 50 worse
+    # ch3: the first two episodes of two runs per basis; Fourier falls by 600 and 500, tiles climb by 100 and 50
     ch3 = [
         ("ch3", "DiscontinuousRoom-v0", label, s, e, ret, 1000, 36, 1.0)
         for label, runs in (
-            ("Fourier o3 (4)", ((-1000, -400), (-900, -400))),
-            ("tiles 4", ((-500, -600), (-550, -600))),
+            ("Fourier o3 (4)", ((-400, -1000), (-400, -900))),
+            ("tiles 4", ((-600, -500), (-600, -550))),
         )
         for s, pair in enumerate(runs)
         for e, ret in enumerate(pair)

@@ -24,9 +24,11 @@ def test_instability_counts_episodes_more_than_three_standard_deviations_below_t
         stats.instability(np.array([1.0]))
 
 
-def test_first_episode_dip_is_episode_two_minus_episode_one() -> None:
-    assert stats.first_episode_dip(np.array([-1000.0, -400.0, -300.0])) == 600.0
-    assert stats.first_episode_dip(np.array([-200.0, -300.0])) == -100.0
+def test_first_episode_dip_is_episode_one_minus_episode_two() -> None:
+    # a dip: the second episode hits the room's -1000 cap after a first of -720
+    assert stats.first_episode_dip(np.array([-720.0, -1000.0, -937.0])) == 280.0
+    # a curve that climbs from the first episode (tiles) has a negative "dip"
+    assert stats.first_episode_dip(np.array([-633.0, -474.0])) == -159.0
     with pytest.raises(ValueError, match="at least 2 episodes"):
         stats.first_episode_dip(np.array([-1.0]))
 

@@ -69,16 +69,18 @@ def instability(returns: np.ndarray, n_se: float = INSTABILITY_SE) -> float:
 
 
 def first_episode_dip(returns: np.ndarray) -> float:
-    """How far one run's first episode falls below its second: ``returns[1] - returns[0]``.
+    """How far one run's return falls from its first episode to its second: ``returns[0] - returns[1]``.
 
     Section 3.5.2: "every tested basis function exhibited a performance dip on the first episode, with the
-    exception of tiling". Positive values are a dip (the second episode scores higher than the first); a
-    configuration shows the dip when the mean over runs exceeds :data:`VERDICT_SE` standard errors of it
-    (:func:`mean_se`).
+    exception of tiling". In our Room runs (docs/RESULTS.md) the first episode, with zero initial weights and
+    rewards of -1 a step, explores as if optimistically and scores better than a random policy; the dip is the
+    second episode scoring below the first before the curve climbs, and tiles improve from the first episode on.
+    Positive values are a dip; a configuration shows it when the mean over runs exceeds :data:`VERDICT_SE`
+    standard errors of it (:func:`mean_se`).
 
     :param returns: one run's returns in episode order, ``(n_episodes,)``, at least 2.
     """
     returns = np.asarray(returns, dtype=np.float64)
     if returns.size < 2:
         raise ValueError(f"first_episode_dip needs at least 2 episodes' returns, got {returns.size}.")
-    return float(returns[1] - returns[0])
+    return float(returns[0] - returns[1])
