@@ -55,10 +55,14 @@ def final_returns(df: pd.DataFrame, last: int) -> pd.DataFrame:
 
 
 def per_run(df: pd.DataFrame, measure: Callable[[np.ndarray], float]) -> pd.DataFrame:
-    """Per run: ``measure`` of its returns in episode order, as column ``value``."""
+    """Per run with at least 2 episodes in ``df``: ``measure`` of its returns in episode order, as column ``value``
+    (runs cut shorter, e.g. by ``reproduce.py --episodes 1``, have no row)."""
     ordered = df.sort_values("episode")
-    grouped = ordered.groupby(["experiment", "domain", "config", "seed"])["return"]
-    return grouped.apply(lambda x: measure(x.to_numpy())).rename("value").reset_index()
+    keys = ["experiment", "domain", "config", "seed"]
+    ordered = ordered[ordered.groupby(keys)["return"].transform("size") >= 2]
+    if ordered.empty:
+        return pd.DataFrame(columns=[*keys, "value"])
+    return ordered.groupby(keys)["return"].apply(lambda x: measure(x.to_numpy())).rename("value").reset_index()
 
 
 def run_table(title: str, runs: pd.DataFrame, column: str, digits: int = 1, mark: str = "") -> str:
@@ -294,6 +298,8 @@ def table_instability(df: pd.DataFrame) -> str:
             continue
         frozen = part[part["episode"] >= protocol.adaptive_episodes]
         runs = per_run(frozen, lambda x: 100.0 * instability(x))
+        if runs.empty:
+            continue
         blocks.append(
             run_table(
                 f"### {experiment}: % of frozen episodes (episode > {protocol.adaptive_episodes}) more than "
@@ -308,13 +314,13 @@ def table_first_episode_dip(df: pd.DataFrame) -> str:
     """ch3 (section 3.5.2): the first-episode dip per run, the return of episode 1 minus that of episode 2
     (:func:`sb3_mawb.experiments.stats.first_episode_dip`), mean ± s.e. over runs; "dip" where the mean
     exceeds :data:`VERDICT_SE` standard errors above 0."""
-    ch3 = df[(df["experiment"] == "ch3") & (df["episode"] < 2)]
-    if ch3.empty:
+    runs = per_run(df[(df["experiment"] == "ch3") & (df["episode"] < 2)], first_episode_dip)
+    if runs.empty:
         return ""
     return run_table(
         f"### ch3: first-episode dip, return of episode 1 minus episode 2 (± s.e. over runs; n runs; dip: > "
         f"{VERDICT_SE:g} s.e. above 0)",
-        per_run(ch3, first_episode_dip), "value", mark=" dip",
+        runs, "value", mark=" dip",
     )  # fmt: skip
 
 

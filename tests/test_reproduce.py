@@ -419,3 +419,6 @@ def test_first_episode_dip_and_instability_tables() -> None:
     unstable = plot_results.table_instability(df)
     assert "### ch7: % of frozen episodes (episode > 20)" in unstable and "ch3" not in unstable
     assert "| MAWB s1 | 2.5 ± 2.5 (2) |" in unstable
+    # runs cut to one episode (reproduce.py --episodes 1; a frozen phase of one episode) have no dip or instability
+    short = df[df["episode"] == 0].assign(episode=lambda d: d["episode"] + 20 * (d["experiment"] == "ch7"))
+    assert plot_results.table_first_episode_dip(short) == "" and plot_results.table_instability(short) == ""
