@@ -34,10 +34,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     print(
         f"Table 3.7: ||r + gamma Phi' w - Phi w||_2 over {args.samples} random-policy samples in "
         f"{args.chain_length}-step chains, 6 functions per dimension, w by {args.residual!r} "
-        f"({RESIDUALS[args.residual]}), {args.features} features, ridge {args.ridge}, gamma {args.gamma} "
-        f"(* = 0.99 because gamma {args.gamma} was singular)\n"
+        f"({RESIDUALS[args.residual]}), {args.features} features, ridge {args.ridge}, gamma {args.gamma}\n"
     )
-    print(markdown(table, args.domains, args.gamma))
+    print(markdown(table, args.domains))
     print("\nRelative LSTD residual ||A w - b|| / ||b|| (distance from the unregularised fixed point):\n")
     labels = list(LSTD_BASES)
     print("| domain | " + " | ".join(labels) + " |\n|---|" + "---:|" * len(labels))

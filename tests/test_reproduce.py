@@ -325,12 +325,14 @@ def test_lstd_table_small_sample() -> None:
     assert set(table) == {("MountainCar-v0", label) for label in lstd.LSTD_BASES}
     for res in table.values():
         assert np.isfinite(res.td_residual) and res.td_residual > 0
-        # 300 samples: every system is regular at the thesis' gamma 1, so no fallback to 0.99
-        assert np.isfinite(res.weights).all() and res.gamma == 1.0
+        # the least-squares TD system (the default) can only do better than w = 0: ||r|| = sqrt(300)
+        assert np.isfinite(res.weights).all() and res.gamma == 1.0 and res.residual == "brm"
+        assert res.td_residual <= np.sqrt(300) + 1e-9
     samples = lstd.collect("MountainCar-v0", n_samples=120, chain_length=50)
     assert samples.states.shape == (120, 2) and (samples.rewards == -1).all()
     assert ((samples.states >= 0) & (samples.states <= 1)).all()
-    assert "| MountainCar-v0 |" in lstd.markdown(table, ["MountainCar-v0"])
+    row = " | ".join(f"{table[('MountainCar-v0', label)].td_residual:.2f}" for label in lstd.LSTD_BASES)
+    assert lstd.markdown(table, ["MountainCar-v0"]).splitlines()[2] == f"| MountainCar-v0 | {row} |"
 
 
 def test_plot_results_default_output_is_not_docs(

@@ -31,8 +31,6 @@ FEATURES: dict[str, str] = {
     "state": "V(s): one basis over the state",
     "state_action": "Q(s, a): one copy of the basis per action, the next action averaged under the random policy",
 }
-#: a system whose ridge-regularised matrix has a larger condition number is treated as singular
-SINGULAR_CONDITION = 1e12
 
 
 @dataclass
@@ -201,8 +199,7 @@ def lstd_table(
     kind: str = "state",
 ) -> dict[tuple[str, str], LSTDResult]:
     """Table 3.7: (domain, basis label) -> :func:`lstd` result of the samples of :func:`collect` and the
-    features of :func:`features`. For ``residual="td"`` the discount falls back to 0.99 where ``A + ridge I``
-    at ``gamma`` has a condition number above :data:`SINGULAR_CONDITION`.
+    features of :func:`features` (a singular system gives the minimum-norm weights, see :func:`lstd`).
 
     :param domains: gymnasium ids.
     :param n_samples: transitions per domain (see :func:`collect`).
@@ -220,28 +217,18 @@ def lstd_table(
         n_dims = samples.states.shape[1]
         for label, kwargs in LSTD_BASES.items():
             phi, phi_next = features(make_fixed_basis(n_dims, **kwargs), samples, kind)
-            used = gamma
-            if residual == "td":
-                a = phi.T @ (phi - gamma * phi_next) + ridge * np.eye(phi.shape[1])
-                used = 0.99 if np.linalg.cond(a) > SINGULAR_CONDITION else gamma
-            out[(domain, label)] = lstd(phi, samples.rewards, phi_next, used, ridge, residual)
+            out[(domain, label)] = lstd(phi, samples.rewards, phi_next, gamma, ridge, residual)
     return out
 
 
-def markdown(table: dict[tuple[str, str], LSTDResult], domains: Sequence[str], gamma: float = 1.0) -> str:
-    """Table 3.7 as markdown: TD residual norm per domain and basis (``*``: the singular fallback gamma 0.99 was
-    used instead of ``gamma``).
+def markdown(table: dict[tuple[str, str], LSTDResult], domains: Sequence[str]) -> str:
+    """Table 3.7 as markdown: the residual norm ``td_residual`` per domain and basis.
 
     :param table: :func:`lstd_table`'s result.
     :param domains: the rows, in order.
-    :param gamma: the discount asked for.
     """
     labels = list(LSTD_BASES)
     lines = ["| domain | " + " | ".join(labels) + " |", "|---|" + "---:|" * len(labels)]
     for domain in domains:
-        cells = []
-        for label in labels:
-            res = table[(domain, label)]
-            cells.append(f"{res.td_residual:.2f}" + ("*" if res.gamma != gamma else ""))
-        lines.append(f"| {domain} | " + " | ".join(cells) + " |")
+        lines.append(f"| {domain} | " + " | ".join(f"{table[(domain, lab)].td_residual:.2f}" for lab in labels) + " |")
     return "\n".join(lines)
