@@ -257,7 +257,7 @@ def test_comparison_verdict_names_the_subject_and_sizes_table(tmp_path: Path) ->
     assert "| MAWB vs. IBFDD (s1) | MountainCar-v0 | MAWB better | -98.0 ± 1.0 | -148.0 ± 1.0 | 50.0 ± 1.4 |" in table
     sizes = plot_results.table_sizes(df)
     # the basis size after episode 1: MAWB 50 in both runs, IBFDD 30
-    assert "| MAWB s1 | 50 ± 0 |" in sizes and "| IBFDD s1 | 30 ± 0 |" in sizes
+    assert "| MAWB s1 | 50 ± 0 (2) |" in sizes and "| IBFDD s1 | 30 ± 0 (2) |" in sizes
     # two configurations (<= 6): one panel figure for the experiment
     assert [p.name for p in plot_results.plot_panels(df, tmp_path)] == ["ch7_panels.png"]
     assert (tmp_path / "ch7_panels.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -276,6 +276,51 @@ def test_lstd_solves_the_ridge_system_and_a_known_chain() -> None:
     chain = lstd.lstd(eye, -np.ones(5), np.vstack([eye[1:], np.zeros(5)]), gamma=1.0, ridge=0.0)
     np.testing.assert_allclose(chain.weights, [-5, -4, -3, -2, -1], atol=1e-12)
     assert chain.td_residual == pytest.approx(0.0, abs=1e-12)
+    # one-hot features represent V exactly, so the least-squares TD system has the same exact solution
+    brm = lstd.lstd(eye, -np.ones(5), np.vstack([eye[1:], np.zeros(5)]), gamma=1.0, ridge=0.0, residual="brm")
+    np.testing.assert_allclose(brm.weights, [-5, -4, -3, -2, -1], atol=1e-12)
+    assert brm.td_residual == pytest.approx(0.0, abs=1e-12) and brm.relative_residual == pytest.approx(0, abs=1e-12)
+
+
+def test_lstd_zero_and_least_squares_residuals_on_hand_made_samples() -> None:
+    """w = 0 leaves ||r||; the least-squares TD system can only do better; a constant feature absorbs a mean."""
+    rewards = np.array([-1.0, -5.0, -5.0, -1.0])  # Pinball's step costs: sqrt(1 + 25 + 25 + 1) = sqrt(52)
+    phi = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [0.5, 0.0]])
+    phi_next = np.zeros_like(phi)  # every transition terminal: the TD system is phi w = r
+    zero = lstd.lstd(phi, rewards, phi_next, gamma=1.0, residual="zero")
+    assert zero.td_residual == pytest.approx(np.sqrt(52.0)) and zero.relative_residual == pytest.approx(1.0)
+    assert (zero.weights == 0).all() and zero.residual == "zero"
+    brm = lstd.lstd(phi, rewards, phi_next, gamma=1.0, ridge=0.0, residual="brm")
+    np.testing.assert_allclose(brm.weights, np.linalg.lstsq(phi, rewards, rcond=None)[0], atol=1e-12)
+    assert brm.td_residual < zero.td_residual
+    # terminal transitions make LSTD and the least-squares TD system the same normal equations
+    td = lstd.lstd(phi, rewards, phi_next, gamma=1.0, ridge=0.0, residual="td")
+    np.testing.assert_allclose(td.weights, brm.weights, atol=1e-12)
+    # a chain of 3 states, one constant feature, gamma 1: r = 2, 4, 6 with s' = s (phi - phi' = 0) leaves ||r||
+    # under every w, and the ridge picks w = 0
+    ones = np.ones((3, 1))
+    same = lstd.lstd(ones, np.array([2.0, 4.0, 6.0]), ones, gamma=1.0, ridge=0.01, residual="brm")
+    assert same.td_residual == pytest.approx(np.sqrt(56.0)) and same.weights == pytest.approx([0.0])
+    with pytest.raises(ValueError, match="residual must be one of"):
+        lstd.lstd(phi, rewards, phi_next, gamma=1.0, residual="bellman")
+
+
+def test_lstd_state_action_features_put_each_sample_in_its_action_block() -> None:
+    from sb3_mawb.bases import make_fixed_basis
+
+    samples = lstd.collect("MountainCar-v0", n_samples=30, chain_length=10)
+    basis = make_fixed_basis(2, **lstd.LSTD_BASES["B-splines"])
+    phi_s, next_s = lstd.features(basis, samples, "state")
+    phi, phi_next = lstd.features(basis, samples, "state_action")
+    assert samples.n_actions == 3 and phi.shape == phi_next.shape == (30, 3 * 36)
+    for i, a in enumerate(samples.actions):
+        blocks = phi[i].reshape(3, 36)
+        np.testing.assert_array_equal(blocks[a], phi_s[i])
+        assert not np.delete(blocks, a, axis=0).any()
+        # the random policy's expectation over the next action: a third of the state features in every block
+        np.testing.assert_allclose(phi_next[i].reshape(3, 36), np.tile(next_s[i] / 3, (3, 1)), atol=1e-15)
+    with pytest.raises(ValueError, match="features must be one of"):
+        lstd.features(basis, samples, "action")
 
 
 def test_lstd_table_small_sample() -> None:
@@ -283,12 +328,14 @@ def test_lstd_table_small_sample() -> None:
     assert set(table) == {("MountainCar-v0", label) for label in lstd.LSTD_BASES}
     for res in table.values():
         assert np.isfinite(res.td_residual) and res.td_residual > 0
-        # 300 samples: every system is regular at the thesis' gamma 1, so no fallback to 0.99
-        assert np.isfinite(res.weights).all() and res.gamma == 1.0
+        # the least-squares TD system (the default) can only do better than w = 0: ||r|| = sqrt(300)
+        assert np.isfinite(res.weights).all() and res.gamma == 1.0 and res.residual == "brm"
+        assert res.td_residual <= np.sqrt(300) + 1e-9
     samples = lstd.collect("MountainCar-v0", n_samples=120, chain_length=50)
     assert samples.states.shape == (120, 2) and (samples.rewards == -1).all()
     assert ((samples.states >= 0) & (samples.states <= 1)).all()
-    assert "| MountainCar-v0 |" in lstd.markdown(table, ["MountainCar-v0"])
+    row = " | ".join(f"{table[('MountainCar-v0', label)].td_residual:.2f}" for label in lstd.LSTD_BASES)
+    assert lstd.markdown(table, ["MountainCar-v0"]).splitlines()[2] == f"| MountainCar-v0 | {row} |"
 
 
 def test_plot_results_default_output_is_not_docs(
@@ -352,3 +399,31 @@ def test_lstd_features_are_the_basis_dense_evaluation() -> None:
         idx, val = basis.active(s)
         np.testing.assert_array_equal(row[idx], val)
         assert np.count_nonzero(row) == np.count_nonzero(val)
+
+
+def test_first_episode_dip_and_instability_tables() -> None:
+    # ch3: the first two episodes of two runs per basis; Fourier falls by 600 and 500, tiles climb by 100 and 50
+    ch3 = [
+        ("ch3", "DiscontinuousRoom-v0", label, s, e, ret, 1000, 36, 1.0)
+        for label, runs in (
+            ("Fourier o3 (4)", ((-400, -1000), (-400, -900))),
+            ("tiles 4", ((-600, -500), (-600, -550))),
+        )
+        for s, pair in enumerate(runs)
+        for e, ret in enumerate(pair)
+    ]
+    # ch7: 40 episodes, frozen from episode 21; run 0 has one drop to 0 in its 20 frozen episodes (5 %), run 1 none
+    ch7 = [
+        ("ch7", "MountainCar-v0", "MAWB s1", s, e, 0.0 if (s, e) == (0, 30) else 10.0, 200, 40, 1.0)
+        for s in (0, 1)
+        for e in range(40)
+    ]
+    df = pd.DataFrame(ch3 + ch7, columns=runner.COLUMNS)
+    dip = plot_results.table_first_episode_dip(df)
+    assert "| Fourier o3 (4) | 550.0 ± 50.0 (2) dip |" in dip and "| tiles 4 | -75.0 ± 25.0 (2) |" in dip
+    unstable = plot_results.table_instability(df)
+    assert "### ch7: % of frozen episodes (episode > 20)" in unstable and "ch3" not in unstable
+    assert "| MAWB s1 | 2.5 ± 2.5 (2) |" in unstable
+    # runs cut to one episode (reproduce.py --episodes 1; a frozen phase of one episode) have no dip or instability
+    short = df[df["episode"] == 0].assign(episode=lambda d: d["episode"] + 20 * (d["experiment"] == "ch7"))
+    assert plot_results.table_first_episode_dip(short) == "" and plot_results.table_instability(short) == ""
