@@ -15,6 +15,7 @@ from sb3_mawb.adaptation.auto import (
     DEFAULT_TAU,
     EVIDENCE_WIDTH,
     MIN_SAMPLES,
+    RelativeErrorRule,
     auto_step,
     best_candidate,
     boundary_log_term,
@@ -23,6 +24,7 @@ from sb3_mawb.adaptation.auto import (
     track_error_mean,
     update_evidence,
 )
+from sb3_mawb.adaptation.measures import COL_T, WIDTH, read_measure, update_measure
 
 
 def first_acceptance(samples: np.ndarray, confidence: float = DEFAULT_CONFIDENCE) -> int:
@@ -154,6 +156,91 @@ def test_default_budget() -> None:
     assert default_budget(100, 3) == 28800
     with pytest.raises(ValueError, match="n_dims >= 1"):
         default_budget(0, 3)
+
+
+# ---------------------------------------------------------------- the relative split rule (AWR, split_tolerance="auto")
+
+
+def _split_run(
+    steps: int, seed: int, hot: float = 1.0, scale: float = 1.0, laplace: bool = False, k: int = 40, active: int = 5
+) -> list[tuple[int, int]]:
+    """A synthetic AWR run on :class:`RelativeErrorRule`, as ``awr._awr_update`` feeds it: k functions of the same
+    support (omega 1), ``active`` of them active per step with values ``phi ~ U(0.1, 1)``; the TD error is
+    ``scale * noise``, times ``hot`` when function 3 is active (a region whose error stands out). Each function's
+    relevance and observed error are the measures of chapter 4 (variant "both", eps 0.99); the functions with at
+    least a horizon (``1 / (1 - eps) = 100``) of samples are scored ``O - |rho|``; a split function's measures
+    restart (as a child's observed error does). Returns the (step, function) of every split."""
+    eps = 0.99
+    horizon = 1.0 / (1.0 - eps)
+    rng = np.random.default_rng(seed)
+    stats = np.zeros((k, 2 * WIDTH))
+    rule = RelativeErrorRule(horizon)
+    noise = rng.laplace(size=steps) if laplace else rng.standard_normal(steps)
+    out = []
+    for step in range(steps):
+        rows = rng.choice(k, size=active, replace=False)
+        phi = rng.uniform(0.1, 1.0, size=active)
+        delta = scale * noise[step] * (hot if 3 in rows else 1.0)
+        best, best_score, total, count = -1, -math.inf, 0.0, 0
+        for i, v in zip(rows, phi, strict=True):
+            update_measure(stats, i, 0, delta * v, eps)
+            update_measure(stats, i, WIDTH, abs(delta) * v, eps)
+            if stats[i, WIDTH + COL_T] < horizon:
+                continue
+            score = read_measure(*stats[i, WIDTH:], 1.0, 3, eps) - abs(read_measure(*stats[i, :WIDTH], 1.0, 3, eps))
+            total, count = total + score, count + 1
+            if score > best_score:
+                best, best_score = int(i), score
+        if best >= 0 and rule.step(best_score, total / count):
+            rule.accept()
+            out.append((step, best))
+            stats[best] = 0.0
+    return out
+
+
+def test_relative_rule_by_hand() -> None:
+    # horizon 2, ratio 2, decay 0.5: m is the bias-corrected EWMA of the step means before each step
+    rule = RelativeErrorRule(2.0, ratio=2.0, decay=0.5)
+    assert rule.threshold() == math.inf
+    assert rule.step(5.0, 1.0) is False  # no mean yet (threshold inf), and step 1 < horizon
+    assert rule.threshold() == pytest.approx(2.0 * 0.5 / 0.5)  # m = 1
+    assert rule.step(1.9, 3.0) is False  # 1.9 < 2 x 1
+    assert rule.threshold() == pytest.approx(2.0 * (0.25 + 1.5) / 0.75)  # m = (0.5 x 0.5 x 1 + 0.5 x 3) / 0.75
+    assert rule.step(4.7, 1.0) is True  # 4.7 >= 4.67 and step 3 >= 2 x 1
+    rule.accept()
+    assert rule.step(100.0, 1.0) is True  # the second split no earlier than step 2 x 2 = 4
+    rule.accept()
+    assert rule.step(100.0, 1.0) is False  # the third no earlier than step 6
+    assert rule.step(100.0, 1.0) is True
+    assert rule.step(100.0, 1.0) is True  # not accepted (refused by the budget, say): due again
+    state = rule.get_state()
+    again = RelativeErrorRule(2.0, ratio=2.0, decay=0.5)
+    again.set_state(state)
+    assert again.get_state() == state and again.threshold() == rule.threshold()
+    with pytest.raises(ValueError, match="horizon >= 1"):
+        RelativeErrorRule(0.5)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_relative_rule_never_splits_homogeneous_noise_in_100000_steps(seed: int) -> None:
+    assert _split_run(100_000, seed, laplace=seed % 2 == 1) == []
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_relative_rule_splits_a_function_whose_error_stands_out_first_within_the_bound(seed: int) -> None:
+    """Function 3's error is 3 x the others' where it is active. Its observed error tends to about 3 c (c the
+    others' level) and the others' to about 1.2 c (they share 4/39 of their steps with it), so once it holds a
+    horizon of samples it is far above ``SPLIT_RATIO = 2`` x the mean; it is active with probability 1/8, and
+    100 visits come within 1,100 steps unless a Binomial(1100, 1/8) (mean 137.5, s.d. 11) falls 3.4 s.d. short."""
+    splits = _split_run(3_000, 100 + seed, hot=3.0)
+    assert splits[0][1] == 3 and splits[0][0] <= 1_100
+
+
+def test_relative_rule_is_invariant_to_reward_scale_and_keeps_its_rate() -> None:
+    base = _split_run(20_000, 7, hot=3.0)
+    assert len(base) >= 10 and {c for _, c in base} == {3}
+    assert _split_run(20_000, 7, hot=3.0, scale=1000.0) == base
+    assert all(step + 1 >= 100 * n for n, (step, _) in enumerate(base, start=1))  # the n-th split at step >= 100 n
 
 
 # ---------------------------------------------------------------- the auto step size on a synthetic TD problem

@@ -1,4 +1,4 @@
-"""Tuning-free adaptation: a scale-free sequential growth test, a default growth budget and an auto step size."""
+"""Tuning-free adaptation: a relative split rule, a scale-free sequential test, a growth budget, an auto step size."""
 
 from __future__ import annotations
 
@@ -27,6 +27,81 @@ BUDGET_PER_DIMENSION = 96
 #: (theta = 0.01: -200 after 100 episodes, seed 0)
 DEFAULT_META_STEP = 0.0
 DEFAULT_TAU = 1e4
+#: :class:`RelativeErrorRule`: the best active function is split when its score ``O - |rho|`` is at least this
+#: multiple of the running mean score of the active functions. Homogeneous noise reaches at most 1.84 x in
+#: 100,000 steps (tests/test_auto.py, 4 seeds, Laplace noise the highest); 1.5 lets it through
+SPLIT_RATIO = 2.0
+#: the EWMA weight of that running mean: a time constant of 1,000 steps, ten horizons of the measures
+SCORE_SCALE_DECAY = 0.999
+
+
+class RelativeErrorRule:
+    """When AWR splits without a tolerance: the thesis' error-driven rule (section 5.3: split the active function
+    with the largest ``O - |rho|``) in relative units, at a rate tied to the measures' horizon.
+
+    Each step AWR passes the largest score ``O - |rho|`` (the thesis' measures, read as for the numeric tolerance)
+    among the splittable active functions whose observed error holds at least ``horizon`` samples, and the mean
+    score of those functions. That function is split when
+
+    1. its score is > 0 and at least ``ratio * m``, ``m`` the running mean of the per-step mean scores before
+       this step (an EWMA of weight ``decay``, divided by ``1 - decay^t`` so that it is a mean from the first
+       step), and
+    2. the ``n``-th split comes no earlier than step ``n * horizon``.
+
+    AWR passes ``horizon = 1 / (1 - eps)`` (100 at the default eps = 0.99): the measures are EWMAs of weight
+    ``eps`` that forget in about that many samples, so a function competes once its measures are warm (a young
+    function's decayed, attenuated reading is still rising, and against it an older one would look large), a
+    split spends no more evidence than the measures hold, and a burst of large errors early in learning buys one
+    split, not hundreds. Scores and ``m`` are linear in the TD error: multiplying the rewards by a constant gives
+    the same decisions. Under homogeneous noise (every function's error of the same size) no score reaches
+    2 x the mean in 100,000 steps; a function whose error stands out is split (tests/test_auto.py). Unlike the
+    sequential test of :func:`growth_score`, the rule does not ask whether a child's relevance is nonzero: on the
+    19-lane car the useful splits are where ``|delta|`` is large with mixed signs, which a test of the sign does
+    not see in 20,000 steps.
+
+    :param horizon: steps per split at most (>= 1).
+    :param ratio: :data:`SPLIT_RATIO`.
+    :param decay: :data:`SCORE_SCALE_DECAY`.
+    """
+
+    def __init__(self, horizon: float, ratio: float = SPLIT_RATIO, decay: float = SCORE_SCALE_DECAY) -> None:
+        if not horizon >= 1.0 or not ratio > 0.0 or not 0.0 <= decay < 1.0:
+            raise ValueError(
+                f"RelativeErrorRule needs horizon >= 1, ratio > 0 and 0 <= decay < 1, got {horizon}, {ratio} and "
+                f"{decay}; AWR passes horizon 1 / (1 - eps)."
+            )
+        self.horizon, self.ratio, self.decay = float(horizon), float(ratio), float(decay)
+        #: the EWMA of the per-step mean scores, its weight ``1 - decay^steps``, the steps seen and the splits made
+        self.scale, self.weight, self.steps, self.splits = 0.0, 0.0, 0, 0
+
+    def threshold(self) -> float:
+        """``ratio * m`` (``inf`` before the first step)."""
+        return self.ratio * self.scale / self.weight if self.weight > 0.0 else math.inf
+
+    def step(self, best_score: float, mean_score: float) -> bool:
+        """Whether to split the best active function this step; then ``mean_score`` joins the running mean.
+
+        :param best_score: the largest ``O - |rho|`` among the splittable active functions.
+        :param mean_score: the mean ``O - |rho|`` of those functions.
+        """
+        threshold = self.threshold()
+        self.scale = self.decay * self.scale + (1.0 - self.decay) * mean_score
+        self.weight = self.decay * self.weight + (1.0 - self.decay)
+        self.steps += 1
+        return self.steps >= self.horizon * (self.splits + 1) and best_score > 0.0 and best_score >= threshold
+
+    def accept(self) -> None:
+        """Count a split that was made (a split refused by the budget or by its children does not count)."""
+        self.splits += 1
+
+    def get_state(self) -> dict[str, float]:
+        """The running mean, its weight, the steps and the splits."""
+        return dict(scale=self.scale, weight=self.weight, steps=float(self.steps), splits=float(self.splits))
+
+    def set_state(self, state: dict[str, float]) -> None:
+        """Restore what :meth:`get_state` returned."""
+        self.scale, self.weight = float(state["scale"]), float(state["weight"])
+        self.steps, self.splits = int(state["steps"]), int(state["splits"])
 
 
 @njit(cache=True)

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from sb3_mawb.adaptation.auto import DEFAULT_CONFIDENCE, EVIDENCE_WIDTH, consider, screen_floor
+from sb3_mawb.adaptation.auto import RelativeErrorRule
 from sb3_mawb.adaptation.measures import (
     COL_N,
     COL_S,
@@ -21,7 +21,7 @@ from sb3_mawb.adaptation.measures import (
 )
 from sb3_mawb.bases.adaptive import AtomQuery, GrowingBasis
 from sb3_mawb.bases.atoms import atom_value
-from sb3_mawb.bases.base import Growth
+from sb3_mawb.bases.base import Growth, with_prefix, without_prefix
 from sb3_mawb.bases.growable import grown, restored
 from sb3_mawb.wavelets import KIND_BSPLINE, bspline_value
 
@@ -45,10 +45,10 @@ class AWR:
     ``O > |rho| + tau_s`` (the guarantee of section 5.3; the author's code also uses ``|R|``). ``O`` and ``rho`` are
     read in the same variant (``relevance``). Functions at ``max_scale`` in every dimension are not split.
 
-    With ``split_tolerance="auto"`` (the default of the factory) the split needs no tolerance: every child keeps
-    the count, sum and sum of squares of its samples ``(delta - mean delta) * phi_child``, and the active function
-    whose child first crosses the time-uniform confidence boundary of :mod:`sb3_mawb.adaptation.auto` is split in
-    that child's dimension (docs/ALGORITHMS.md section 7).
+    With ``split_tolerance="auto"`` (the default of the factory) the split needs no tolerance: the same score and
+    dimension, but the best active function is split when its score is a multiple of the running mean score of the
+    active functions, at most once per horizon ``1 / (1 - eps)`` steps (:class:`~sb3_mawb.adaptation.auto.
+    RelativeErrorRule`, the README's "Tuning-free defaults").
 
     :param basis: the basis it splits.
     :param split_tolerance: ``tau_s``, or ``"auto"``.
@@ -71,9 +71,9 @@ class AWR:
         self.stats = np.zeros((basis.store.n, 2 * WIDTH))
         self.child_start = -np.ones(basis.store.n, dtype=np.int64)
         self.child_stats = np.zeros((64, WIDTH))
-        #: the growth evidence ``(T, S, Q)`` of every child row (``split_tolerance="auto"``)
-        self.child_ev = np.zeros((64, EVIDENCE_WIDTH))
         self.child_n = 0
+        #: when to split without a tolerance (``split_tolerance="auto"``)
+        self.rule = RelativeErrorRule(1.0 / (1.0 - self.decay))
         self._arrays: tuple | None = None
         for t in basis.store.live_ids():
             self.on_new_tile(int(t), -1, -1, -1)
@@ -85,11 +85,9 @@ class AWR:
         self.child_start = grown(self.child_start, tile + 1, -1)
         length = int(self.basis.store.length[tile]) * self.mask_len
         self.child_stats = grown(self.child_stats, self.child_n + length, 0.0)
-        self.child_ev = grown(self.child_ev, self.child_n + length, 0.0)
         self._arrays = None
         self.child_start[tile] = self.child_n
         self.child_stats[self.child_n : self.child_n + length] = 0.0
-        self.child_ev[self.child_n : self.child_n + length] = 0.0
         self.child_n += length
         self.stats[tile] = 0.0
         if parent >= 0:
@@ -107,22 +105,21 @@ class AWR:
             at, ti, f = b.atoms, b.store, b.family_table
             self._arrays = (
                 f.ints, f.floats, f.tables, f.lengths, at.dim, at.scale, at.res, at.k, at.c, ti.start, ti.length,
-                ti.omega, ti.mscale, ti.pool, self.stats, self.child_start, self.child_stats, self.child_ev,
+                ti.omega, ti.mscale, ti.pool, self.stats, self.child_start, self.child_stats,
             )  # fmt: skip
-            self._constants = (self.decay, self.variant, b.max_scale, at.binary, self.mask_len, self.auto)
-        best, score, slot = _awr_update(
-            s, idx, val, own, n, action, delta, delta - b.error_mean, DEFAULT_CONFIDENCE / max(self.child_n, 1),
-            self._arrays, self._constants,
-        )  # fmt: skip
-        below = (
-            not self.auto and score < self.split_tolerance
-        )  # auto: the kernel returns only a child past the boundary
-        if best < 0 or below or not b.can_grow(self.mask_len - 1):
+            self._constants = (self.decay, self.variant, b.max_scale, at.binary, self.mask_len, self.auto,
+                               self.rule.horizon)  # fmt: skip
+        best, score, total, count = _awr_update(s, idx, val, own, n, action, delta, self._arrays, self._constants)
+        if best < 0:
             return None
-        if not self.auto:
-            slot = self.split_dimension(best)
+        due = self.rule.step(score, total / count) if self.auto else score >= self.split_tolerance
+        if not due or not b.can_grow(self.mask_len - 1):
+            return None
+        slot = self.split_dimension(best)
         if slot < 0:
             return None
+        if self.auto:
+            self.rule.accept()
         return b.split(best, slot)
 
     def split_dimension(self, tile: int) -> int:
@@ -139,10 +136,10 @@ class AWR:
         """Statistics as arrays."""
         n = self.basis.store.n
         return {
+            **with_prefix(self.rule.get_state(), "rule"),
             "stats": self.stats[:n].copy(),
             "child_start": self.child_start[:n].copy(),
             "child_stats": self.child_stats[: self.child_n].copy(),
-            "child_ev": self.child_ev[: self.child_n].copy(),
             "child_n": self.child_n,
         }
 
@@ -152,28 +149,27 @@ class AWR:
         self.child_start = restored(state["child_start"], np.int64, 1, -1)
         self.child_n = int(state["child_n"])
         self.child_stats = restored(np.asarray(state["child_stats"]).reshape(-1, WIDTH), np.float64, 1)
-        self.child_ev = restored(np.asarray(state["child_ev"]).reshape(-1, EVIDENCE_WIDTH), np.float64, 1)
+        rule = without_prefix(state, "rule")  # none in a basis saved before the rule existed: it starts afresh
+        self.rule.set_state(rule or RelativeErrorRule(self.rule.horizon).get_state())
         self._arrays = None
 
 
 @njit(cache=True)
-def _awr_update(s, idx, val, own, n, action, delta, centred, confidence, arrays, constants):  # pragma: no cover
+def _awr_update(s, idx, val, own, n, action, delta, arrays, constants):  # pragma: no cover - compiled
     """Measures of the active functions of ``action`` (owner ``action`` or -1) and their children; return the best
-    split candidate among them, its score ``O - |rho|`` and -1 (the slot is chosen by the caller). With ``auto``
-    the children's growth evidence takes the samples ``centred * phi_child`` and the result is the function and
-    slot of the child with the strongest evidence past the boundary, with its score (``(-1, 0, -1)`` if none).
+    split candidate among them (-1 if none can split), its score ``O - |rho|``, and the sum and number of the scores
+    of every splittable active function (the slot is chosen by the caller). With ``auto`` only functions whose
+    observed error has at least ``horizon`` samples compete (:class:`~sb3_mawb.adaptation.auto.RelativeErrorRule`).
     ``arrays`` and ``constants`` are what :meth:`AWR.step` packs (one tuple each: entering compiled code costs per
     argument, and the packing is redone only after the arrays are reallocated)."""
     fam_ints, fam_floats, fam_tables, fam_lengths, a_dim, a_scale, a_res, a_k, a_c = arrays[:9]
-    t_start, t_len, t_omega, t_mscale, pool, stats, child_start, child_stats, child_ev = arrays[9:]
-    eps, variant, max_scale, binary, mask_len, auto = constants
-    floor = screen_floor(confidence)
+    t_start, t_len, t_omega, t_mscale, pool, stats, child_start, child_stats = arrays[9:]
+    eps, variant, max_scale, binary, mask_len, auto, horizon = constants
     abs_delta = abs(delta)
     best = -1
     best_score = -np.inf
-    best_row = -1
-    best_slot = -1
-    ev_score = 0.0
+    total = 0.0
+    count = 0
     root2 = math.sqrt(2.0)
     # B-splines (the usual family) are evaluated directly: through atom_value each value costs ~15 ns more
     spline = fam_ints[0, 0] == KIND_BSPLINE
@@ -212,23 +208,19 @@ def _awr_update(s, idx, val, own, n, action, delta, centred, confidence, arrays,
                 if cv != 0.0:
                     phi_child = v / parent * c_child * cv
                     update_measure(child_stats, cs + q * mask_len + t, 0, delta * phi_child, eps)
-                    if auto:
-                        row, ev_score = consider(
-                            child_ev, cs + q * mask_len + t, centred * phi_child, floor, confidence, best_row, ev_score
-                        )
-                        if row != best_row:
-                            best_row, best, best_slot = row, i, q
-        if splittable and not auto:
+        if splittable:
             omega = t_omega[i]
             o = read_measure(stats[i, WIDTH], stats[i, WIDTH + 1], stats[i, WIDTH + 2], omega, variant, eps)
             r = read_measure(stats[i, 0], stats[i, 1], stats[i, 2], omega, variant, eps)
             sc = o - abs(r)
+            if auto and stats[i, WIDTH + COL_T] < horizon:
+                continue  # auto: only functions whose observed error holds a horizon of samples compete
+            total += sc
+            count += 1
             if sc > best_score:
                 best_score = sc
                 best = i
-    if auto:
-        return (best, ev_score, best_slot) if best_row >= 0 else (-1, 0.0, -1)
-    return best, best_score, -1
+    return best, best_score, total, count
 
 
 @njit(cache=True)

@@ -40,8 +40,9 @@ _ALLOWED = {
     "ifdd": _COMMON | {"family", "n_tiles", "ifdd_threshold"},
     "ifdd+": _COMMON | {"family", "n_tiles", "ifdd_threshold"},
 }
-#: the default of every growth threshold: a confidence test on each candidate's evidence, the same for every domain
-#: (:mod:`sb3_mawb.adaptation.auto`); a number is the thesis' tolerance on the measures of chapter 4
+#: the default of every growth threshold, the same for every domain: a split relative to the running mean score, a
+#: confidence test on each conjunction candidate's evidence (:mod:`sb3_mawb.adaptation.auto`); a number is the
+#: thesis' tolerance on the measures of chapter 4
 AUTO = "auto"
 
 
@@ -70,14 +71,15 @@ def make_adaptive_basis(
     :param per_action: one growing basis per action (the thesis' form) or one shared by every action (default).
     :param kwargs: for the wavelet rules ``family`` (``"bspline"``, ``"haar"``, ``"tiles"`` = order-0 B-spline,
         a Daubechies name), ``order`` (default 2 for B-splines), ``scale`` (default 1), ``variant``,
-        ``tail_energy``, ``split_tolerance`` and ``conjunction_tolerance`` (default ``"auto"``: a time-uniform
-        confidence test on each candidate's evidence, :mod:`sb3_mawb.adaptation.auto`; a number is the thesis'
-        tolerance on the measures), ``relevance`` (``"plain"``, ``"attenuated"``, ``"decayed"``, ``"both"``;
-        default ``"both"``), ``decay`` (default 0.99), ``max_basis_size`` (default ``"auto"``: with an ``"auto"``
-        threshold 96 functions per state dimension for each action's basis, ``96 D n_actions`` in all, or ``96 D``
-        for a shared basis; with numeric thresholds no cap; None: never a cap), ``max_scale`` (default 7),
-        ``initial_basis``
-        (``"tensor"``, the full tensor product, for AWR, which refines the fixed basis of section 5.4;
+        ``tail_energy``, ``split_tolerance`` (default ``"auto"``: the thesis' score relative to the running mean
+        score, at most one split per horizon, :class:`~sb3_mawb.adaptation.auto.RelativeErrorRule`) and
+        ``conjunction_tolerance`` (default ``"auto"``: a time-uniform confidence test on each candidate's evidence,
+        :mod:`sb3_mawb.adaptation.auto`); a number is the thesis' tolerance on the measures, ``relevance``
+        (``"plain"``, ``"attenuated"``, ``"decayed"``, ``"both"``; default ``"both"``), ``decay`` (default 0.99),
+        ``max_basis_size`` (default ``"auto"``: with an ``"auto"`` threshold 96 functions per state dimension for
+        each action's basis, ``96 D n_actions`` in all, or ``96 D`` for a shared basis; with numeric thresholds no
+        cap; None: never a cap), ``max_scale`` (default 7), ``initial_basis`` (``"tensor"``, the full tensor
+        product, for AWR, which refines the fixed basis of section 5.4;
         ``"atoms"``, the D one-dimensional sets, for IBFDD and MAWB), ``normalise_values`` (default False: the
         learner sees ``f(2^j s - k)``, the measures the normal functions; see
         :class:`~sb3_mawb.bases.adaptive.GrowingBasis`), ``n_tiles`` (tiles per dimension for
