@@ -122,8 +122,8 @@ def update_evidence(evidence: np.ndarray, row: int, x: float) -> None:
     """Add the per-sample term ``x`` (``(delta - mean) * phi`` of a candidate at a state in its support, ``phi``
     the normal function of section 5.3) to ``evidence[row] = (T, S, Q)``: ``T += 1``, ``S += x``, ``Q += x^2``.
 
-    :param evidence: ``(n_candidates, EVIDENCE_WIDTH)`` float64 array, one row per candidate (an AWR child, an
-        IBFDD conjunction, an IFDD pair); a new candidate's row is zero.
+    :param evidence: ``(n_candidates, EVIDENCE_WIDTH)`` float64 array, one row per candidate (an IBFDD
+        conjunction, an IFDD pair); a new candidate's row is zero.
     :param row: the candidate's row.
     :param x: the sample.
     """
@@ -178,7 +178,7 @@ def best_candidate(evidence: np.ndarray, rows: np.ndarray, n: int, confidence: f
     ``S^2 < 1.7^2 L(MIN_SAMPLES) (Q - S^2 / T)`` cannot reach 1 (an 18 ns test instead of 90 ns).
 
     :param evidence: the ``(n_candidates, EVIDENCE_WIDTH)`` evidence rows.
-    :param rows: candidate rows (IBFDD: the active candidates; AWR: the children of the active functions).
+    :param rows: candidate rows (the candidates active at this step).
     :param n: how many of ``rows`` to look at.
     :param confidence: the error probability of one test, ``DEFAULT_CONFIDENCE / n_candidates``.
     """
