@@ -89,3 +89,25 @@ def test_mawb_grows_to_its_cap_on_mountain_car(per_action: bool) -> None:
     for a in range(3):  # a function of one action holds weight 0 for the others
         assert not np.any(weights[live[(owner >= 0) & (owner != a)], a])
     assert np.count_nonzero(weights[live]) > 0.5 * len(live)  # the weights did learn
+
+
+def test_rules_stop_measuring_once_nothing_they_grow_fits_under_the_cap() -> None:
+    """At the cap (warned once) neither AWR (a split adds mask - 1 functions) nor IBFDD (one) can grow again, so they
+    skip their measures: the statistics stand still while the weights keep learning."""
+    from sb3_mawb.sarsa.sarsa import AdaptiveLinearSarsa
+
+    kw = dict(basis="mawb", split_tolerance=0.5, conjunction_tolerance=0.1, max_basis_size=20)
+    model = AdaptiveLinearSarsa(
+        "WaveletPolicy", "MountainCar-v0", seed=0, policy_kwargs=dict(features_extractor_kwargs=kw)
+    )
+    with pytest.warns(RuntimeWarning, match="max_basis_size=20"):
+        model.learn(3000)
+    basis = model.basis
+    assert basis.n_basis == 20 and basis.spent(1) and basis.spent(basis.awr.mask_len - 1)
+    awr, ibfdd, weights = basis.awr.stats.copy(), basis.ibfdd.stats.copy(), model.extractor.weights.copy()
+    model.learn(1000, reset_num_timesteps=False)
+    np.testing.assert_array_equal(basis.awr.stats, awr)
+    np.testing.assert_array_equal(basis.ibfdd.stats, ibfdd)
+    assert basis.n_basis == 20 and not np.array_equal(model.extractor.weights, weights)
+    fresh = make_adaptive_basis(2, "mawb", 3, False, split_tolerance=0.5, conjunction_tolerance=0.1)
+    assert not fresh.spent(1)  # no cap was refused yet (and none is set)

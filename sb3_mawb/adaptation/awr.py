@@ -101,6 +101,8 @@ class AWR:
         """Update the measures of the active functions of ``action`` (or shared) and their children; do at most one
         split (algorithm 2)."""
         b = self.basis
+        if b.spent(self.mask_len - 1):  # no split fits under the cap any more: the measures would go unused
+            return None
         if self._arrays is None:  # the arrays were reallocated since the last step
             at, ti, f = b.atoms, b.store, b.family_table
             self._arrays = (

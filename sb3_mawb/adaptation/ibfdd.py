@@ -96,6 +96,8 @@ class IBFDD:
     ) -> Growth | None:  # fmt: skip
         """Update the relevance of the active candidates of ``action`` (or shared); add at most one conjunction
         (algorithm 5)."""
+        if self.basis.spent(1):  # the basis is at its cap: no conjunction can join, the measures would go unused
+            return None
         nc = self.active_candidates(query)
         best, score = _candidate_update(
             self._idx, self._val, self._own, nc, action, delta, self.stats, self.candidates.omega,

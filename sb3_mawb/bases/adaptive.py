@@ -563,6 +563,11 @@ class GrowingBasis(AdaptiveBasis):
                 scale[row] = max(scale[row], int(self.atoms.scale[a]))
         return {"lo": lo, "hi": hi, "scale": scale, "n_factors": n_factors, "owner": self.store.owner[ids].copy()}
 
+    def spent(self, n_new: int) -> bool:
+        """Whether growth of ``n_new`` functions was refused at the cap and still cannot fit: a rule that only grows
+        by ``n_new`` can skip its measures from then on (nothing it measures can be used; the cap is fixed)."""
+        return self.full_warned and self.max_basis_size is not None and self.n_basis + n_new > self.max_basis_size
+
     def can_grow(self, n_new: int) -> bool:
         """Whether ``n_new`` more functions fit under ``max_basis_size``; warns once when they do not."""
         if self.max_basis_size is None or self.n_basis + n_new <= self.max_basis_size:
