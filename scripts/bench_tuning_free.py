@@ -78,7 +78,8 @@ Ref = tuple[str, float, float, float]  # (label and table, mean return of the la
 #: MAWB vs IBFDD": MAWB split 5.0 / conjunction 0.2, IBFDD 0.2) and "ch6: mean return over the last 5 episodes" /
 #: "ch6: number of basis functions" (section "Chapter 6: IBFDD vs IFDD": IBFDD on B-splines and on tiles); scales
 #: 0-2 of the car from "car: mean return over the last 5 episodes" and "car: number of basis functions" (section
-#: "The 19-lane car task": split 2.0, conjunction 1.0).
+#: "The 19-lane car task": split 2.0, conjunction 1.0). Pinball at scale 1, "(pinball)": the published map, from the
+#: section "Pinball on the published map: the adaptive references" (the scale-2 rows are the former map's).
 HAND_SET: dict[tuple[str, int], list[Ref]] = {
     ("Acrobot4D-v0", 1): [("MAWB s1 (ch7)", -162.2, 17.9, 4351), ("IBFDD s1 (ch7)", -118.9, 4.5, 229),
                           ("IBFDD B-spline s1 (ch6)", -121.2, 9.1, 245), ("IBFDD tiles s1 (ch6)", -198.3, 36.5, 162)],
@@ -90,8 +91,11 @@ HAND_SET: dict[tuple[str, int], list[Ref]] = {
     ("MountainCar3D-v0", 1): [("MAWB s1 (ch7)", -325.5, 21.3, 3399), ("IBFDD s1 (ch7)", -398.6, 11.6, 335),
                               ("IBFDD B-spline s1 (ch6)", -342.9, 24.2, 323),
                               ("IBFDD tiles s1 (ch6)", -827.2, 169.6, 351)],
-    ("Pinball-v0", 1): [("MAWB s1 (ch7)", 9498.0, 42.1, 10210), ("IBFDD s1 (ch7)", 9153.2, 166.8, 592),
-                        ("IBFDD B-spline s1 (ch6)", 9260.6, 285.1, 586), ("IBFDD tiles s1 (ch6)", 9519.9, 30.3, 502)],
+    ("Pinball-v0", 1): [("MAWB s1 per-action (pinball)", 8979.3, 87.5, 53284),
+                        ("MAWB s1 shared (pinball)", 8805.1, 140.2, 61392),
+                        ("IBFDD tiles s1 (pinball)", 8598.4, 190.7, 587),
+                        ("IBFDD B-spline s1 (pinball)", 7462.1, 294.5, 614),
+                        ("IBFDD s1 shared (pinball)", 5534.5, 1150.7, 612)],
     ("Acrobot4D-v0", 2): [("MAWB s2 (ch7)", -128.8, 12.1, 693), ("IBFDD s2 (ch7)", -132.6, 20.1, 444),
                           ("IBFDD B-spline s2 (ch6)", -115.5, 7.1, 426), ("IBFDD tiles s2 (ch6)", -243.1, 38.0, 188)],
     ("DiscontinuousRoom-v0", 2): [("MAWB s2 (ch7)", -55.2, 7.2, 110), ("IBFDD s2 (ch7)", -363.8, 139.1, 43),
@@ -116,7 +120,7 @@ FIXED: dict[tuple[str, int], Ref] = {
     ("DiscontinuousRoom-v0", 1): ("B-spline fixed s1 (ch5)", -873.6, 78.3, 16),
     ("MountainCar-v0", 1): ("B-spline fixed s1 (ch5)", -160.7, 4.9, 16),
     ("MountainCar3D-v0", 1): ("B-spline fixed s1 (ch5)", -292.7, 10.6, 256),
-    ("Pinball-v0", 1): ("B-spline fixed s1 (ch5)", 9107.1, 273.0, 256),
+    ("Pinball-v0", 1): ("B-spline fixed s1 (pinball)", 6274.5, 1517.9, 256),
     ("Acrobot4D-v0", 2): ("B-spline fixed s2 (ch5)", -132.9, 16.2, 1296),
     ("DiscontinuousRoom-v0", 2): ("B-spline fixed s2 (ch5)", -59.9, 9.0, 36),
     ("MountainCar-v0", 2): ("B-spline fixed s2 (ch5)", -151.6, 4.5, 36),

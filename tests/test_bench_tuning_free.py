@@ -53,17 +53,27 @@ def test_step_configs_sweep(bench) -> None:
 
 
 def test_hand_set_numbers_are_those_of_results_md(bench) -> None:
-    """Every copied "mean ± s.e." is in docs/RESULTS.md, in its domain's column of the table it cites."""
-    text = (ROOT / "docs" / "RESULTS.md").read_text()
-    columns = ["Acrobot4D-v0", "DiscontinuousRoom-v0", "MountainCar-v0", "MountainCar3D-v0", "Pinball-v0"]
+    """Every copied "mean ± s.e." is in docs/RESULTS.md, in its domain's column of a table with its label's row."""
+    tables: list[list[list[str]]] = [[]]
+    for line in (ROOT / "docs" / "RESULTS.md").read_text().splitlines():
+        if line.startswith("|"):
+            tables[-1].append([c.strip() for c in line.strip().strip("|").split("|")])
+        elif tables[-1]:
+            tables.append([])
     refs = [(d, j, r) for (d, j), rs in bench.HAND_SET.items() for r in rs]
     refs += [(d, j, r) for (d, j), r in bench.FIXED.items()]
     for domain, _, (label, mean, se, _n) in refs:
-        config = re.sub(r" \((ch\d|car)\)$", "", label)
-        rows = re.findall(rf"^\| {re.escape(config)} \|(.*)\|$", text, flags=re.M)
-        cells = [[c.strip() for c in row.split("|")] for row in rows]
-        index = 0 if domain == "NLaneCar-v0" else columns.index(domain)
-        assert any(row[index].startswith(f"{mean:.1f} ± {se:.1f} (10)") for row in cells), (label, domain)
+        config = re.sub(r" \((ch\d|car|pinball)\)$", "", label)
+        found = False
+        for table in tables:
+            if not table:
+                continue
+            header = table[0]
+            column = 1 if domain == "NLaneCar-v0" else header.index(domain) if domain in header else None
+            for row in table[2:]:
+                if column is not None and row[0] == config and len(row) > column:
+                    found |= row[column].startswith(f"{mean:.1f} ± {se:.1f} (10)")
+        assert found, (label, domain)
 
 
 def test_welch_verdicts(bench) -> None:
