@@ -45,7 +45,7 @@ from sb3_mawb.experiments.grids import (
     GRIDS,
     SARSA_KWARGS,
 )
-from sb3_mawb.experiments.stats import welch
+from sb3_mawb.experiments.stats import mean_se, welch
 from sb3_mawb.experiments.throughput import learn_rate, vecenv_rate
 
 #: the small domains of the growth table: the thesis' five and gymnasium's 6-D Acrobot
@@ -303,13 +303,12 @@ class Summary:
     @property
     def mean(self) -> float:
         """The mean return over runs (nan without runs)."""
-        return float(np.mean(self.returns)) if len(self.returns) else math.nan
+        return mean_se(self.returns)[0] if len(self.returns) else math.nan
 
     @property
     def se(self) -> float:
         """The standard error of :attr:`mean` (0 for one run)."""
-        n = len(self.returns)
-        return float(np.std(self.returns, ddof=1) / np.sqrt(n)) if n > 1 else 0.0
+        return mean_se(self.returns)[1] if len(self.returns) else 0.0
 
 
 def summarise(results: Path, config: Config, runs: int, last: int) -> Summary:
@@ -338,11 +337,9 @@ def fmt(mean: float, se: float) -> str:
     return "-" if not math.isfinite(mean) else f"{mean:.1f} ± {se:.1f}"
 
 
-def mean_se(values: np.ndarray) -> str:
+def fmt_values(values: np.ndarray) -> str:
     """``mean ± s.e.`` of ``values`` (``-`` if empty)."""
-    if not len(values):
-        return "-"
-    return fmt(float(values.mean()), float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else 0.0)
+    return fmt(*mean_se(values)[:2]) if len(values) else "-"
 
 
 def big_car_line(results: Path, config: Config, runs: int, s: Summary) -> str:
@@ -359,8 +356,8 @@ def big_car_line(results: Path, config: Config, runs: int, s: Summary) -> str:
     ref = (f"{fmt(*BIG_CAR_REF['seconds'])} s, {BIG_CAR_REF['peak_mib']:.0f} MiB, {BIG_CAR_REF['functions']:,} fn, "
            f"return {fmt(*BIG_CAR_REF['final_return'])}")  # fmt: skip
     peak = f"{mib.max():.0f}" if metas else "-"
-    return (f"| {len(metas)} | {fmt(s.mean, s.se)} | {size} | {mean_se(secs)} | {peak} | {per_run} | {ref} | {word} | "
-            f"{ok_t} | {ok_m} |")  # fmt: skip
+    return (f"| {len(metas)} | {fmt(s.mean, s.se)} | {size} | {fmt_values(secs)} | {peak} | {per_run} | {ref} | "
+            f"{word} | {ok_t} | {ok_m} |")  # fmt: skip
 
 
 def growth_tables(rows: list[Row], results: Path, runs: int) -> str:
@@ -397,7 +394,7 @@ def growth_tables(rows: list[Row], results: Path, runs: int) -> str:
             beat = "n/a" if not fixed else "-"
         best_txt = f"{best[0]}: {fmt(best[1], best[2])}, {best[3]:,.0f} fn" if best else "none run"
         fixed_txt = f"{fixed[0]}: {fmt(fixed[1], fixed[2])}, {fixed[3]:,.0f} fn" if fixed else "none run"
-        wall = mean_se(s.seconds)
+        wall = fmt_values(s.seconds)
         label = f"{c.domain} ({c.protocol.env_kwargs['n_lanes']} lanes)" if c.protocol.env_kwargs else c.domain
         out.append(f"| {label} | {row.scale} | {n} | {fmt(s.mean, s.se)} | {size} | {wall} | {best_txt} | {match} | "
                    f"{fixed_txt} | {beat} |")  # fmt: skip

@@ -303,7 +303,7 @@ def table_instability(df: pd.DataFrame) -> str:
         blocks.append(
             run_table(
                 f"### {experiment}: % of frozen episodes (episode > {protocol.adaptive_episodes}) more than "
-                f"{INSTABILITY_SE:g} s.e. below the run's own mean (± s.e. over runs; n runs)",
+                f"{INSTABILITY_SE:g} s.d. below the run's own mean (± s.e. over runs; n runs)",
                 runs, "value",
             )
         )  # fmt: skip

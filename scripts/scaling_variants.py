@@ -28,7 +28,7 @@ from stable_baselines3.common.monitor import Monitor
 
 from sb3_mawb import AdaptiveLinearSarsa
 from sb3_mawb.callbacks import AdaptationSchedule, EpisodeRecorder
-from sb3_mawb.envs.car import IDLE, LANE_LEFT, LANE_RIGHT
+from sb3_mawb.envs.car import IDLE, LANE_LEFT, scripted_action
 from sb3_mawb.experiments import Config, grid, learn_episodes, make_model, task_seed
 
 VARIANTS = ("sweep", "per_action", "slope", "gamma1", "default")
@@ -113,19 +113,8 @@ def drive(n_lanes: int, policy, seed: int) -> dict[str, float]:  # noqa: ANN001 
     return dict(ret=total, shoulder=shoulder, collisions=collisions, changes=changes, position=position)
 
 
-def scripted(obs: np.ndarray, env: gym.Env) -> int:
-    """Back onto the road from a shoulder; else the neighbouring lane (or stay) with the farthest car ahead, ties to
-    the right."""
-    n = env.unwrapped.n_lanes
-    lane = int(round(obs[-1] * (n + 1)))
-    if lane in (0, n + 1):
-        return LANE_RIGHT if lane == 0 else LANE_LEFT
-    options = [(obs[c - 1] + 1e-9 * c, a) for a, c in ((IDLE, lane), (LANE_LEFT, lane - 1), (LANE_RIGHT, lane + 1))]
-    return max((o for o in options if 1 <= lane + o[1] - 1 <= n), key=lambda o: o[0])[1]
-
-
 REFERENCES = {
-    "scripted": scripted,
+    "scripted": lambda obs, env: scripted_action(obs, env.unwrapped.n_lanes),
     "never change lanes": lambda obs, env: IDLE,
     "always left": lambda obs, env: LANE_LEFT,
     "random": lambda obs, env: env.action_space.sample(),

@@ -25,29 +25,13 @@ from sb3_mawb.envs.car import (
     LANE_RIGHT,
     OFFROAD_REWARD,
     NLaneCarEnv,
+    scripted_action,
 )
 from sb3_mawb.envs.car_highway import NLaneCarHighwayEnv
 
 OBS_TOLERANCE = 1e-9
 """Agreement of the two versions' observations (absolute). highway-env moves cars in 10 sub-steps of 0.1 s and the
 numpy simulator in one product, so relative positions differ by floating-point rounding only (~1e-12 m)."""
-
-
-def scripted_action(obs: np.ndarray, n_lanes: int) -> int:
-    """Back onto the road from a shoulder; else go to the neighbouring lane (or stay) with the farthest car
-    ahead, preferring the right-most one on ties."""
-    lane = int(round(obs[-1] * (n_lanes + 1)))
-    if lane == 0:
-        return LANE_RIGHT
-    if lane == n_lanes + 1:
-        return LANE_LEFT
-    best, action = -1.0, IDLE
-    for candidate_action, candidate in ((IDLE, lane), (LANE_LEFT, lane - 1), (LANE_RIGHT, lane + 1)):
-        if 1 <= candidate <= n_lanes:
-            score = obs[candidate - 1] + 1e-9 * candidate
-            if score > best:
-                best, action = score, candidate_action
-    return action
 
 
 def run_episode(env: gym.Env, seed: int, policy: str) -> tuple[float, int]:

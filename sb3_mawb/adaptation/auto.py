@@ -104,9 +104,9 @@ class RelativeErrorRule:
         self.steps, self.splits = int(state["steps"]), int(state["splits"])
 
 
-@njit(cache=True)
 def track_error_mean(mean: float, delta: float) -> float:
-    """The running mean TD error after this step's ``delta``: ``0.99 mean + 0.01 delta`` (started at 0).
+    """The running mean TD error after this step's ``delta``: ``0.99 mean + 0.01 delta`` (started at 0). Plain
+    Python: it runs once a step from Python, where entering compiled code would cost more than the arithmetic.
 
     The growth samples are centred on it, ``x = (delta - mean) * phi``: early in learning the TD error has one
     sign almost everywhere (the weights have not converged), and uncentred every function would test relevant.

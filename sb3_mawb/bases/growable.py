@@ -1,4 +1,4 @@
-"""Growable flat arrays: the one capacity-doubling routine of the package (DESIGN.md, the hot path)."""
+"""Growable flat arrays: the one capacity-doubling routine of the package (amortised O(1) growth off the hot path)."""
 
 from __future__ import annotations
 

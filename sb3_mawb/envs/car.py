@@ -225,6 +225,27 @@ class CarDomain:
         return rel, speeds
 
 
+def scripted_action(obs: np.ndarray, n_lanes: int) -> int:
+    """A scripted driver (a reference for the learners, docs/RESULTS.md): back onto the road from a shoulder; else go
+    to the neighbouring lane (or stay) with the farthest car ahead, preferring the right-most one on ties.
+
+    :param obs: an observation of :class:`NLaneCarEnv` (or its highway-env version).
+    :param n_lanes: its number of road lanes.
+    """
+    lane = int(round(obs[-1] * (n_lanes + 1)))
+    if lane == 0:
+        return LANE_RIGHT
+    if lane == n_lanes + 1:
+        return LANE_LEFT
+    best, action = -1.0, IDLE
+    for candidate_action, candidate in ((IDLE, lane), (LANE_LEFT, lane - 1), (LANE_RIGHT, lane + 1)):
+        if 1 <= candidate <= n_lanes:
+            score = obs[candidate - 1] + 1e-9 * candidate
+            if score > best:
+                best, action = score, candidate_action
+    return action
+
+
 class NLaneCarEnv(gym.Env):
     """The n-lane Car Driving Simulation (thesis section 7.4.6), a vectorised numpy simulator.
 

@@ -26,12 +26,17 @@ def bare_rate(env_id: str, steps: int, seed: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def vecenv_rate(env_id: str, steps: int, seed: int) -> float:
-    """Random-action steps/s of ``DummyVecEnv(Monitor(env))``: the limit of any SB3-style training loop."""
+def random_vecenv(env_id: str, steps: int, seed: int) -> tuple[DummyVecEnv, np.ndarray]:
+    """A seeded, reset ``DummyVecEnv(Monitor(env))`` and ``steps`` random actions for it, shape ``(steps, 1)``."""
     env = DummyVecEnv([lambda: Monitor(gym.make(env_id))])
     env.seed(seed)
     env.reset()
-    actions = np.random.default_rng(seed).integers(0, env.action_space.n, size=(steps, 1))
+    return env, np.random.default_rng(seed).integers(0, env.action_space.n, size=(steps, 1))
+
+
+def vecenv_rate(env_id: str, steps: int, seed: int) -> float:
+    """Random-action steps/s of ``DummyVecEnv(Monitor(env))``: the limit of any SB3-style training loop."""
+    env, actions = random_vecenv(env_id, steps, seed)
     start = time.perf_counter()
     for t in range(steps):
         env.step(actions[t])
@@ -73,12 +78,9 @@ def floor_rate(make: Callable[[], object], steps: int, seed: int) -> float:
         raise ValueError("floor_rate needs a basis with a compiled kernel (every fixed basis and wavelet rule).")
     step_args = (*slot.arrays, slot.cur.idx, slot.cur.val, slot.cur.own, 1, 0, -1.0, s.idx, s.val, s.own, 1, True,
                  False, *model._constants, 1.0, 0.05, 0.5, 0.5, model._q)  # fmt: skip
-    env = DummyVecEnv([lambda: Monitor(gym.make(model.env.envs[0].spec.id))])
-    env.seed(seed)
-    env.reset()
+    env, actions = random_vecenv(model.env.envs[0].spec.id, steps, seed)
     callback = CallbackList([])
     callback.init_callback(model)
-    actions = np.random.default_rng(seed).integers(0, env.action_space.n, size=(steps, 1))
     for args in ((s.s, scaler.low, scaler.inv_range, s.s), (s.s, kernel[1], s.idx, s.val, s.own), step_args):
         _enter(*args)  # compile outside the timed part
     start = time.perf_counter()

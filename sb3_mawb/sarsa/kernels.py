@@ -18,7 +18,7 @@ class TraceStore:
     """The nonzero eligibility traces, kept as a list of ``(function id, action, value)`` entries.
 
     ``pos[i, a]`` is the entry of ``(i, a)`` or -1. Entries below ``trace_threshold`` in magnitude are dropped,
-    so a step costs the number of live traces, not the number of weights (DESIGN.md, the hot path).
+    so a step costs the number of live traces, not the number of weights.
 
     :param capacity: the number of function ids.
     :param n_actions: the number of actions.
