@@ -83,7 +83,8 @@ def test_tile_bases_start_with_2j_plus_2_tiles_per_dimension() -> None:
         kwargs = {k: v for k, v in configs[label].items() if k != "basis"}
         sizes[label] = make_adaptive_basis(2, configs[label]["basis"], **kwargs).n_basis
     assert sizes == dict(zip(labels, (16, 8, 12, 8, 12), strict=True))
-    assert configs["MAWB tiles s1"]["split_tolerance"] == grids.TILES_SPLIT_TOLERANCE
+    # the labels' last domain: tile MAWB reuses tile AWR's tuned split tolerance
+    assert configs["MAWB tiles s1"]["split_tolerance"] == configs["tiles AWR s1"]["split_tolerance"]
     assert configs["tiles fixed s1"]["n_tiles"] == 4 and configs["tiles fixed s2"]["n_tiles"] == 6
     assert configs["IFDD s1"]["n_tiles"] == 4 and configs["IFDD+ s2"]["n_tiles"] == 6
 
@@ -154,25 +155,42 @@ def test_configs_have_plain_unique_ids_and_select_takes_ids_or_labels() -> None:
     by_label = experiments.select("ch6", ["Pinball-v0"], ["IFDD+ s2", "IBFDD B-spline s1"])
     assert by_id == by_label
     assert [c.label for c in by_id] == ["IBFDD B-spline s1", "IFDD+ s2"]  # grid order
-    assert by_id[1].extractor_kwargs == dict(basis="ifdd+", family="tiles", n_tiles=6, ifdd_threshold=1.0)
+    tuned = grids.tuned_tolerances()["Pinball-v0"]["ifddplus_s2"]["ifdd_threshold"]
+    assert by_id[1].extractor_kwargs == dict(
+        basis="ifdd+", family="tiles", n_tiles=6, per_action=True, ifdd_threshold=tuned
+    )
     assert [c.id for c in experiments.grid("scaling")] == [f"mawb_s0_{d}d" for d in range(10, 101, 10)]
 
 
 def test_grid_is_its_data_with_the_domains_tolerances() -> None:
-    """NLaneCar-v0 overrides split 5.0 -> 2.0 and conjunction 0.2 -> 1.0; the five domains use the defaults."""
+    """NLaneCar-v0 overrides split 5.0 -> 2.0 and conjunction 0.2 -> 1.0; the five domains take the tuned table's
+    values, chapter 7 those of chapters 5 and 6 (AWR from scale 1, IBFDD at the same scale); every adaptive basis
+    of the thesis' grids is per action."""
     car = {c.id: c for c in experiments.grid("car")}
     assert car["mawb_s0"].extractor_kwargs == dict(
-        basis="mawb", family="bspline", order=2, scale=0, split_tolerance=2.0, conjunction_tolerance=1.0
-    )
+        basis="mawb", family="bspline", order=2, scale=0, per_action=True, split_tolerance=2.0,
+        conjunction_tolerance=1.0,
+    )  # fmt: skip
     assert car["ibfdd_s2"].extractor_kwargs == dict(
-        basis="ibfdd", family="bspline", order=2, scale=2, conjunction_tolerance=1.0
+        basis="ibfdd", family="bspline", order=2, scale=2, per_action=True, conjunction_tolerance=1.0
     )
     assert car["mawb_s1"].algorithm_kwargs["gamma"] == 0.99
     assert car["mawb_s1"].protocol == experiments.Protocol(100, 20, dict(n_lanes=19))
+    table = grids.tuned_tolerances()
+    assert set(table) == set(grids.DOMAINS)
+    acro = table["Acrobot4D-v0"]
     ch7 = {(c.domain, c.id): c for c in experiments.grid("ch7")}
     assert ch7[("Acrobot4D-v0", "mawb_s2")].extractor_kwargs == dict(
-        basis="mawb", family="bspline", order=2, scale=2, split_tolerance=5.0, conjunction_tolerance=0.2
-    )
+        basis="mawb", family="bspline", order=2, scale=2, per_action=True,
+        split_tolerance=acro["bspline_awr_s1"]["split_tolerance"],
+        conjunction_tolerance=acro["ibfdd_bspline_s2"]["conjunction_tolerance"],
+    )  # fmt: skip
+    for name in ("ch5", "ch6", "ch7", "ch7_tiles", "scaling"):
+        assert all(c.extractor_kwargs.get("per_action", True) for c in experiments.grid(name)), name
+    ch6 = {(c.domain, c.id): c.extractor_kwargs for c in experiments.grid("ch6")}
+    for (domain, id_), kwargs in ch6.items():
+        ((name, value),) = table[domain][id_].items()
+        assert kwargs[name] == value
     assert ch7[("Acrobot4D-v0", "mawb_s2")].algorithm_kwargs["gamma"] == 1.0
     # the seed is a function of the label key, as before the ids existed (results files stay resumable)
     assert ch7[("MountainCar-v0", "mawb_s1")].key == "ch7/MountainCar-v0/MAWB s1"

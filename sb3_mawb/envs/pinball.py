@@ -247,8 +247,10 @@ class PinballEnv(gym.Env):
 
     Returns lie in ``[-25000, 10000 - 1]``: at most -1 a step, at least -5, plus 10000 on reaching the
     target. The published maps are open enough that a uniformly random policy often gets there: in 20
-    episodes (seeds 0-19) it reached the target within 5000 steps in 14 on the simple map, 20 on the medium
-    and 3 on the hard one (mean returns -5248, 7244 and -18289). The waypoint controller of the tests,
+    episodes (``reset(seed=i)`` and ``action_space.seed(i)`` for i = 0..19, actions ``action_space.sample()``)
+    it reached the target within 5000 steps in 8 on the simple map, 20 on the medium and 8 on the hard one
+    (mean returns -12743, 6405 and -13673); how often depends on the draw (unseeded actions after the same
+    resets: 15, 20 and 7). The waypoint controller of the tests,
     following the map's ``reference_path``, reaches it in about 110 steps (simple) and 100 (medium); the hard
     map's narrow passages defeat it, so that map has no reference path.
 

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from functools import cache
+from pathlib import Path
 from typing import Any
 
 #: the five domains of chapters 3, 5, 6 and 7 (table 3.5)
@@ -29,6 +32,11 @@ TOLERANCES: dict[str, dict[str, float]] = {"NLaneCar-v0": dict(split_tolerance=2
 #: AWR's split tolerance on tiles (order-0 B-splines): at 5.0 a 2 x 2 tiling on MountainCar-v0 never split in 25
 #: episodes (1 seed), at 1.0 neither, at 0.2 it grew to 33 functions (B-spline AWR s1 at 5.0: 45). To be tuned.
 TILES_SPLIT_TOLERANCE = 0.2
+#: the tolerances tuned per domain by the thesis' rule (:mod:`sb3_mawb.experiments.tuning`, written by
+#: ``scripts/tune_tolerances.py --write``): domain -> ch5/ch6 entry id -> {keyword: value}
+TUNED_TOLERANCES_FILE = Path(__file__).with_name("tuned_tolerances.json")
+#: the thesis' form of every adaptive basis of the grids: one growing basis per action (section 5.3)
+THESIS_MODE: dict[str, Any] = dict(per_action=True)
 #: the 19-lane car task (section 7.4.6)
 CAR_LANES = 19
 #: lane counts of the scaling sweep: 10..100 state dimensions (section 7.4.6, figures 7.15-7.16)
@@ -41,6 +49,14 @@ def tolerances(domain: str) -> dict[str, float]:
     :param domain: a registered gymnasium id.
     """
     return {**DEFAULT_TOLERANCES, **TOLERANCES.get(domain, {})}
+
+
+@cache
+def tuned_tolerances() -> dict[str, dict[str, dict[str, float]]]:
+    """The table of :data:`TUNED_TOLERANCES_FILE` (empty if it does not exist)."""
+    if not TUNED_TOLERANCES_FILE.exists():
+        return {}
+    return json.loads(TUNED_TOLERANCES_FILE.read_text())
 
 
 @dataclass(frozen=True)
@@ -96,6 +112,8 @@ class Entry:
     :param kwargs: the extractor keywords.
     :param tolerances: names of :func:`tolerances` entries to add for the domain (e.g. ``("split_tolerance",)``).
     :param protocol: overrides the experiment's protocol (the scaling sweep: one lane count per entry).
+    :param tuned: ``(keyword, ch5/ch6 entry id)`` pairs: the keyword takes that entry's tuned value on the domain
+        (:func:`tuned_tolerances`) where there is one; chapter 7 reuses chapters 5 and 6's (section 7.4).
     """
 
     id: str
@@ -103,6 +121,7 @@ class Entry:
     kwargs: dict[str, Any]
     tolerances: tuple[str, ...] = ()
     protocol: Protocol | None = None
+    tuned: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -139,7 +158,7 @@ def _adaptive_tiles(scale: int) -> dict[str, Any]:
     return dict(**_tiles(scale), scale=0)
 
 
-_SPLIT, _CONJ, _IFDD = ("split_tolerance",), ("conjunction_tolerance",), ("ifdd_threshold",)
+_SPLIT, _CONJ = ("split_tolerance",), ("conjunction_tolerance",)
 
 #: table 3.4: the fixed bases with 4, 6 and 8 functions per dimension
 CH3_ENTRIES = tuple(
@@ -170,25 +189,48 @@ CH3_ENTRIES = tuple(
 CH5_ENTRIES = (
     Entry("bspline_fixed_s1", "B-spline fixed s1", dict(basis="fixed", **_bspline(1))),
     Entry("bspline_fixed_s2", "B-spline fixed s2", dict(basis="fixed", **_bspline(2))),
-    Entry("bspline_awr_s1", "B-spline AWR s1", dict(basis="awr", **_bspline(1)), _SPLIT),
+    Entry(
+        "bspline_awr_s1", "B-spline AWR s1", dict(basis="awr", **_bspline(1), **THESIS_MODE), _SPLIT,
+        tuned=(("split_tolerance", "bspline_awr_s1"),),
+    ),
     Entry("tiles_fixed_s1", "tiles fixed s1", dict(basis="fixed", **_tiles(1))),
     Entry("tiles_fixed_s2", "tiles fixed s2", dict(basis="fixed", **_tiles(2))),
     Entry(
         "tiles_awr_s1", "tiles AWR s1",
-        dict(basis="awr", **_adaptive_tiles(1), split_tolerance=TILES_SPLIT_TOLERANCE),
+        dict(basis="awr", **_adaptive_tiles(1), split_tolerance=TILES_SPLIT_TOLERANCE, **THESIS_MODE),
+        tuned=(("split_tolerance", "tiles_awr_s1"),),
     ),
 )  # fmt: skip
+
+
+def _tuned_entry(id_: str, label: str, kwargs: dict[str, Any], name: str) -> Entry:
+    """A ch5/ch6 adaptive entry in the thesis mode whose tolerance ``name`` is its own tuned one (the domain's
+    untuned value where the table has none)."""
+    return Entry(id_, label, {**kwargs, **THESIS_MODE}, (name,), tuned=((name, id_),))
+
+
 #: chapter 6: IFDD, IFDD+, IBFDD on tiles, IBFDD on order-2 B-splines; scales 1 and 2
 CH6_ENTRIES = tuple(
     entry
     for j in (1, 2)
     for entry in (
-        Entry(f"ifdd_s{j}", f"IFDD s{j}", dict(basis="ifdd", **_tiles(j)), _IFDD),
-        Entry(f"ifddplus_s{j}", f"IFDD+ s{j}", dict(basis="ifdd+", **_tiles(j)), _IFDD),
-        Entry(f"ibfdd_tiles_s{j}", f"IBFDD tiles s{j}", dict(basis="ibfdd", **_adaptive_tiles(j)), _CONJ),
-        Entry(f"ibfdd_bspline_s{j}", f"IBFDD B-spline s{j}", dict(basis="ibfdd", **_bspline(j)), _CONJ),
+        _tuned_entry(f"ifdd_s{j}", f"IFDD s{j}", dict(basis="ifdd", **_tiles(j)), "ifdd_threshold"),
+        _tuned_entry(f"ifddplus_s{j}", f"IFDD+ s{j}", dict(basis="ifdd+", **_tiles(j)), "ifdd_threshold"),
+        _tuned_entry(
+            f"ibfdd_tiles_s{j}", f"IBFDD tiles s{j}", dict(basis="ibfdd", **_adaptive_tiles(j)),
+            "conjunction_tolerance",
+        ),
+        _tuned_entry(
+            f"ibfdd_bspline_s{j}", f"IBFDD B-spline s{j}", dict(basis="ibfdd", **_bspline(j)), "conjunction_tolerance"
+        ),
     )
-)
+)  # fmt: skip
+
+
+def _tuned_mawb(family: str, scale: int) -> tuple[tuple[str, str], ...]:
+    """MAWB reuses chapter 5's split tolerance (AWR from scale 1, at every scale: "equivalent tolerances result in
+    fewer splits taking place at higher scales", section 7.4.2) and chapter 6's conjunction tolerance at its scale."""
+    return (("split_tolerance", f"{family}_awr_s1"), ("conjunction_tolerance", f"ibfdd_{family}_s{scale}"))
 
 
 def _mawb_ibfdd(scales: Sequence[int]) -> tuple[Entry, ...]:
@@ -197,10 +239,16 @@ def _mawb_ibfdd(scales: Sequence[int]) -> tuple[Entry, ...]:
         entry
         for j in scales
         for entry in (
-            Entry(f"mawb_s{j}", f"MAWB s{j}", dict(basis="mawb", **_bspline(j)), _SPLIT + _CONJ),
-            Entry(f"ibfdd_s{j}", f"IBFDD s{j}", dict(basis="ibfdd", **_bspline(j)), _CONJ),
+            Entry(
+                f"mawb_s{j}", f"MAWB s{j}", dict(basis="mawb", **_bspline(j), **THESIS_MODE), _SPLIT + _CONJ,
+                tuned=_tuned_mawb("bspline", j),
+            ),
+            Entry(
+                f"ibfdd_s{j}", f"IBFDD s{j}", dict(basis="ibfdd", **_bspline(j), **THESIS_MODE), _CONJ,
+                tuned=(("conjunction_tolerance", f"ibfdd_bspline_s{j}"),),
+            ),
         )
-    )
+    )  # fmt: skip
 
 
 def _mawb_families(scales: Sequence[int]) -> tuple[Entry, ...]:
@@ -210,10 +258,14 @@ def _mawb_families(scales: Sequence[int]) -> tuple[Entry, ...]:
         entry
         for j in scales
         for entry in (
-            Entry(f"mawb_bspline_s{j}", f"MAWB B-spline s{j}", dict(basis="mawb", **_bspline(j)), _SPLIT + _CONJ),
+            Entry(
+                f"mawb_bspline_s{j}", f"MAWB B-spline s{j}", dict(basis="mawb", **_bspline(j), **THESIS_MODE),
+                _SPLIT + _CONJ, tuned=_tuned_mawb("bspline", j),
+            ),
             Entry(
                 f"mawb_tiles_s{j}", f"MAWB tiles s{j}",
-                dict(basis="mawb", **_adaptive_tiles(j), split_tolerance=TILES_SPLIT_TOLERANCE), _CONJ,
+                dict(basis="mawb", **_adaptive_tiles(j), split_tolerance=TILES_SPLIT_TOLERANCE, **THESIS_MODE),
+                _CONJ, tuned=_tuned_mawb("tiles", j),
             ),
         )
     )  # fmt: skip
@@ -260,7 +312,8 @@ GRIDS: dict[str, Experiment] = {
             "scaling", ("NLaneCar-v0",),
             tuple(
                 Entry(
-                    f"mawb_s0_{n + 1}d", f"MAWB s0 {n + 1}D", dict(basis="mawb", **_bspline(0)), _SPLIT + _CONJ,
+                    f"mawb_s0_{n + 1}d", f"MAWB s0 {n + 1}D", dict(basis="mawb", **_bspline(0), **THESIS_MODE),
+                    _SPLIT + _CONJ,
                     Protocol(episodes=20, adaptive_episodes=20, env_kwargs=dict(n_lanes=n), max_episode_steps=1000),
                 )
                 for n in SCALING_LANES
@@ -284,9 +337,10 @@ def grid(experiment: str) -> list[Config]:
     exp = GRIDS[experiment]
     out = []
     for domain in exp.domains:
-        tol = tolerances(domain)
+        tol, tuned = tolerances(domain), tuned_tolerances().get(domain, {})
         for e in exp.entries:
             kwargs = {**e.kwargs, **{name: tol[name] for name in e.tolerances}}
+            kwargs.update({name: tuned[src][name] for name, src in e.tuned if name in tuned.get(src, {})})
             out.append(
                 Config(exp.name, domain, e.label, dict(exp.algorithm_kwargs), kwargs, e.protocol or exp.protocol, e.id)
             )
