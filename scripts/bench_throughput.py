@@ -18,6 +18,12 @@ CONFIGS: dict[str, dict] = {
     "tiles 6x6": dict(basis="fixed", family="tiles", n_tiles=6),
     "AWR default (adapting)": dict(basis="awr"),
     "MAWB default (adapting)": dict(basis="mawb"),
+    "MAWB 5.0/0.1 per-action (adapting)": dict(
+        basis="mawb", split_tolerance=5.0, conjunction_tolerance=0.1, per_action=True
+    ),
+    "MAWB 5.0/0.1 shared (adapting)": dict(
+        basis="mawb", split_tolerance=5.0, conjunction_tolerance=0.1, per_action=False
+    ),
     "MAWB 0.5/0.1 per-action (adapting)": dict(
         basis="mawb", split_tolerance=0.5, conjunction_tolerance=0.1, per_action=True
     ),

@@ -208,8 +208,9 @@ def test_queries_of_two_states_in_any_order_give_the_same_active_sets() -> None:
         idx = np.empty(basis.max_active, dtype=np.int64)
         val, own = np.empty(basis.max_active), np.empty(basis.max_active, dtype=np.int64)
         n = basis.store.collect(q, idx, val, own)
-        nc = basis.ibfdd.active_candidates(q)
-        return set(idx[:n].tolist()), set(basis.ibfdd._idx[:nc].tolist())
+        cand = np.empty(basis.ibfdd.n_candidates, dtype=np.int64)
+        nc = basis.ibfdd.candidates.collect(q, cand, np.empty(cand.shape[0]), np.empty_like(cand))
+        return set(idx[:n].tolist()), set(cand[:nc].tolist())
 
     q_s, q_next = basis.new_query(), basis.new_query()
     basis.atoms.query(s, q_s)

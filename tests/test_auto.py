@@ -164,7 +164,7 @@ def test_default_budget() -> None:
 def _split_run(
     steps: int, seed: int, hot: float = 1.0, scale: float = 1.0, laplace: bool = False, k: int = 40, active: int = 5
 ) -> list[tuple[int, int]]:
-    """A synthetic AWR run on :class:`RelativeErrorRule`, as ``awr._awr_update`` feeds it: k functions of the same
+    """A synthetic AWR run on :class:`RelativeErrorRule`, as ``awr.awr_measures`` feeds it: k functions of the same
     support (omega 1), ``active`` of them active per step with values ``phi ~ U(0.1, 1)``; the TD error is
     ``scale * noise``, times ``hot`` when function 3 is active (a region whose error stands out). Each function's
     relevance and observed error are the measures of chapter 4 (variant "both", eps 0.99); the functions with at

@@ -19,7 +19,19 @@ from sb3_mawb.adaptation.measures import (
     update_measure,
     variant_code,
 )
-from sb3_mawb.bases.adaptive import AtomQuery, GrowingBasis
+from sb3_mawb.bases.adaptive import (
+    A_C,
+    A_DIM,
+    A_K,
+    A_RES,
+    A_SCALE,
+    LENGTH,
+    MSCALE,
+    OMEGA,
+    START,
+    AtomQuery,
+    GrowingBasis,
+)
 from sb3_mawb.bases.atoms import atom_value
 from sb3_mawb.bases.base import Growth, with_prefix, without_prefix
 from sb3_mawb.bases.growable import grown, restored
@@ -100,20 +112,31 @@ class AWR:
     ) -> Growth | None:  # fmt: skip
         """Update the measures of the active functions of ``action`` (or shared) and their children; do at most one
         split (algorithm 2)."""
-        b = self.basis
-        if b.spent(self.mask_len - 1):  # no split fits under the cap any more: the measures would go unused
+        if self.basis.spent(self.mask_len - 1):  # no split fits under the cap any more: the measures would go unused
             return None
-        if self._arrays is None:  # the arrays were reallocated since the last step
+        arrays, constants = self.packed()
+        return self.decide(*awr_measures(s, idx, val, own, n, action, delta, arrays, constants))
+
+    def packed(self) -> tuple[tuple, tuple]:
+        """The arrays and constants :func:`awr_measures` takes (one tuple each: entering compiled code costs per
+        argument, and the packing is redone only after the arrays were reallocated)."""
+        if self._arrays is None:
+            b = self.basis
             at, ti, f = b.atoms, b.store, b.family_table
             self._arrays = (
-                f.ints, f.floats, f.tables, f.lengths, at.dim, at.scale, at.res, at.k, at.c, ti.start, ti.length,
-                ti.omega, ti.mscale, ti.pool, self.stats, self.child_start, self.child_stats,
+                f.ints, f.floats, f.tables, f.lengths, at.ints, at.floats, ti.ints, ti.floats, ti.pool, self.stats,
+                self.child_start, self.child_stats,
             )  # fmt: skip
             self._constants = (self.decay, self.variant, b.max_scale, at.binary, self.mask_len, self.auto,
                                self.rule.horizon)  # fmt: skip
-        best, score, total, count = _awr_update(s, idx, val, own, n, action, delta, self._arrays, self._constants)
+        return self._arrays, self._constants
+
+    def decide(self, best: int, score: float, total: float, count: int) -> Growth | None:
+        """Split the function :func:`awr_measures` returned (its score, and the sum and number of the active scores)
+        when the rule says so, it fits under the cap and a dimension's children are relevant."""
         if best < 0:
             return None
+        b = self.basis
         due = self.rule.step(score, total / count) if self.auto else score >= self.split_tolerance
         if not due or not b.can_grow(self.mask_len - 1):
             return None
@@ -130,7 +153,7 @@ class AWR:
         at, ti = b.atoms, b.store
         lo, hi = b.family.support
         return _split_slot(
-            tile, ti.start, ti.length, ti.pool, ti.omega, at.scale, at.res, at.k, at.length, float(lo), float(hi),
+            tile, ti.ints, ti.floats, ti.pool, at.scale, at.res, at.k, at.length, float(lo), float(hi),
             b.max_scale, self.child_start, self.child_stats, self.mask_len, self.variant, self.decay,
         )  # fmt: skip
 
@@ -157,15 +180,16 @@ class AWR:
 
 
 @njit(cache=True)
-def _awr_update(s, idx, val, own, n, action, delta, arrays, constants):  # pragma: no cover - compiled
+def awr_measures(s, idx, val, own, n, action, delta, arrays, constants):  # pragma: no cover - compiled
     """Measures of the active functions of ``action`` (owner ``action`` or -1) and their children; return the best
     split candidate among them (-1 if none can split), its score ``O - |rho|``, and the sum and number of the scores
     of every splittable active function (the slot is chosen by the caller). With ``auto`` only functions whose
     observed error has at least ``horizon`` samples compete (:class:`~sb3_mawb.adaptation.auto.RelativeErrorRule`).
-    ``arrays`` and ``constants`` are what :meth:`AWR.step` packs (one tuple each: entering compiled code costs per
-    argument, and the packing is redone only after the arrays are reallocated)."""
-    fam_ints, fam_floats, fam_tables, fam_lengths, a_dim, a_scale, a_res, a_k, a_c = arrays[:9]
-    t_start, t_len, t_omega, t_mscale, pool, stats, child_start, child_stats = arrays[9:]
+    ``arrays`` and ``constants`` are what :meth:`AWR.packed` returns."""
+    fam_ints, fam_floats, fam_tables, fam_lengths, a_ints, a_floats, t_ints, t_floats, pool = arrays[:9]
+    stats, child_start, child_stats = arrays[9:]
+    a_dim, a_scale, a_res, a_k, a_c = a_ints[A_DIM], a_ints[A_SCALE], a_ints[A_RES], a_ints[A_K], a_floats[A_C]
+    t_start, t_len, t_omega, t_mscale = t_ints[:, START], t_ints[:, LENGTH], t_floats[:, OMEGA], t_floats[:, MSCALE]
     eps, variant, max_scale, binary, mask_len, auto, horizon = constants
     abs_delta = abs(delta)
     best = -1
@@ -227,15 +251,15 @@ def _awr_update(s, idx, val, own, n, action, delta, arrays, constants):  # pragm
 
 @njit(cache=True)
 def _split_slot(
-    tile, t_start, t_len, pool, t_omega, a_scale, a_res, a_k, a_length, sup_lo, sup_hi, max_scale, child_start,
+    tile, t_ints, t_floats, pool, a_scale, a_res, a_k, a_length, sup_lo, sup_hi, max_scale, child_start,
     child_stats, mask_len, variant, eps,
 ):  # pragma: no cover - compiled  # fmt: skip
     """The slot of ``tile`` whose children have the largest mean ``|rho|`` (each child's ``||Omega||`` is the
     tile's with the parent atom's support length replaced by the child's; children off the cube count 0), or -1
-    if none is > 0."""
+    if none is > 0. ``t_ints`` and ``t_floats`` are the store's blocks (:class:`~sb3_mawb.bases.adaptive.TileSet`)."""
     best, best_mean = -1, 0.0
-    for q in range(t_len[tile]):
-        a = pool[t_start[tile] + q]
+    for q in range(t_ints[tile, LENGTH]):
+        a = pool[t_ints[tile, START] + q]
         if a_scale[a] >= max_scale or a_length[a] <= 0.0:
             continue
         res = 2 * a_res[a]
@@ -243,7 +267,7 @@ def _split_slot(
         for t in range(mask_len):
             kc = 2 * a_k[a] + t
             length = max(0.0, min(1.0, (kc + sup_hi) / res) - max(0.0, (kc + sup_lo) / res))
-            omega = t_omega[tile] / a_length[a] * length
+            omega = t_floats[tile, OMEGA] / a_length[a] * length
             row = child_start[tile] + q * mask_len + t
             total += abs(read_measure(child_stats[row, COL_T], child_stats[row, COL_S], child_stats[row, COL_N],
                                       omega, variant, eps))  # fmt: skip

@@ -5,10 +5,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from sb3_mawb.adaptation.auto import track_error_mean
-from sb3_mawb.adaptation.awr import AWR
-from sb3_mawb.adaptation.ibfdd import IBFDD
+from sb3_mawb.adaptation.awr import AWR, awr_measures
+from sb3_mawb.adaptation.ibfdd import IBFDD, candidate_measures
 from sb3_mawb.bases.adaptive import AtomQuery, GrowingBasis
 from sb3_mawb.bases.base import Growth, with_prefix, without_prefix
 from sb3_mawb.wavelets import Family
@@ -87,14 +88,32 @@ class RuleBasis(GrowingBasis):
         functions as given.
         """
         self.error_mean = track_error_mean(self.error_mean, delta)
-        growth = None
-        for rule in self.rules:
-            change = rule.step(s, query, idx, val, own, n, action, delta)
-            if change:
-                if growth is None:
-                    growth = change
-                else:
-                    growth.extend(change)
+        ibfdd, awr = self.ibfdd, self.awr
+        if (
+            ibfdd is not None
+            and awr is not None
+            and (self.max_basis_size is None or self.n_basis + awr.mask_len <= self.max_basis_size)
+        ):  # MAWB away from the cap: IBFDD's conjunction cannot stop AWR's measures, so both measure in one call
+            ib_arrays, ib_constants = ibfdd.packed()
+            aw_arrays, aw_constants = awr.packed()
+            centred, confidence = ibfdd.step_scalars(delta)
+            c, c_score, t, t_score, total, count = _mawb_measures(
+                s, query.arrays, idx, val, own, n, action, delta, centred, confidence, ib_arrays, ib_constants,
+                aw_arrays, aw_constants,
+            )  # fmt: skip
+            # the usual step grows nothing: a numeric tolerance is checked here first (decide checks it again)
+            conjoin = c >= 0 and (ibfdd.auto or c_score >= ibfdd.conjunction_tolerance)
+            split = t >= 0 and (awr.auto or t_score >= awr.split_tolerance)
+            growth = ibfdd.decide(c, c_score) if conjoin else None
+            change = awr.decide(t, t_score, total, count) if split else None
+        else:  # one rule, or MAWB near its cap: IBFDD's conjunction may stop AWR's measures, so each rule in turn
+            growth = change = None
+            for rule in self.rules:
+                step = rule.step(s, query, idx, val, own, n, action, delta)
+                growth, change = (step, None) if growth is None else (growth, step)
+        if growth is None:
+            return change
+        growth.extend(change)
         return growth
 
     def get_state(self) -> dict[str, Any]:
@@ -113,3 +132,15 @@ class RuleBasis(GrowingBasis):
             self.awr.set_state(without_prefix(state, "awr"))
         if self.ibfdd is not None:
             self.ibfdd.set_state(without_prefix(state, "ibfdd"))
+
+
+@njit(cache=True)
+def _mawb_measures(
+    s, query, idx, val, own, n, action, delta, centred, confidence, ib_arrays, ib_constants, aw_arrays, aw_constants
+):  # pragma: no cover - compiled
+    """IBFDD's then AWR's measures of one step in one compiled call (:func:`~sb3_mawb.adaptation.ibfdd.
+    candidate_measures`, :func:`~sb3_mawb.adaptation.awr.awr_measures`): the best candidate and its score, then
+    AWR's best function, its score and the sum and number of the active scores."""
+    c, c_score = candidate_measures(query, action, delta, centred, confidence, ib_arrays, ib_constants)
+    t, t_score, total, count = awr_measures(s, idx, val, own, n, action, delta, aw_arrays, aw_constants)
+    return c, c_score, t, t_score, total, count

@@ -9,7 +9,7 @@ from numba import njit
 
 from sb3_mawb.adaptation.auto import DEFAULT_CONFIDENCE, EVIDENCE_WIDTH, consider, screen_floor
 from sb3_mawb.adaptation.measures import WIDTH, check_decay, read_measure, update_measure, variant_code
-from sb3_mawb.bases.adaptive import AtomQuery, GrowingBasis, TileSet
+from sb3_mawb.bases.adaptive import MSCALE, NEXT, OMEGA, OWNER, AtomQuery, GrowingBasis, TileSet, tile_value
 from sb3_mawb.bases.base import Growth, with_prefix, without_prefix
 from sb3_mawb.bases.growable import grown, restored
 
@@ -63,9 +63,7 @@ class IBFDD:
                 for b in atoms[i + 1 :]:
                     if dims[a] != dims[b]:
                         self._add_candidate(owner, self.candidates.canonical((a, b)))
-        self._idx = np.zeros(max(16, self.candidates.n_alive), dtype=np.int64)
-        self._val = np.zeros(self._idx.shape[0])
-        self._own = np.zeros(self._idx.shape[0], dtype=np.int64)
+        self._arrays: tuple | None = None
 
     @property
     def n_candidates(self) -> int:
@@ -79,16 +77,16 @@ class IBFDD:
         self.evidence = grown(self.evidence, c + 1, 0.0)
         self.stats[c] = 0.0
         self.evidence[c] = 0.0
+        self._arrays = None
 
-    def active_candidates(self, query: AtomQuery) -> int:
-        """Collect the candidates active at the state of ``query`` into the internal buffers; return the count."""
-        n = self.candidates.collect(query, self._idx, self._val, self._own)
-        if n > self._idx.shape[0]:
-            self._idx = np.zeros(2 * n, dtype=np.int64)
-            self._val = np.zeros(2 * n)
-            self._own = np.zeros(2 * n, dtype=np.int64)
-            n = self.candidates.collect(query, self._idx, self._val, self._own)
-        return n
+    def packed(self) -> tuple[tuple, tuple]:
+        """The arrays and constants :func:`candidate_measures` takes (one tuple each, packed again only after the
+        candidates' arrays were reallocated: entering compiled code costs per argument)."""
+        if self._arrays is None:
+            c = self.candidates
+            self._arrays = (c.head, c.ints, c.pool, c.floats, self.stats, self.evidence)
+            self._constants = (self.variant, self.decay, self.auto)
+        return self._arrays, self._constants
 
     def step(
         self, s: np.ndarray, query: AtomQuery, idx: np.ndarray, val: np.ndarray, own: np.ndarray, n: int,
@@ -98,12 +96,18 @@ class IBFDD:
         (algorithm 5)."""
         if self.basis.spent(1):  # the basis is at its cap: no conjunction can join, the measures would go unused
             return None
-        nc = self.active_candidates(query)
-        best, score = _candidate_update(
-            self._idx, self._val, self._own, nc, action, delta, self.stats, self.candidates.omega,
-            self.candidates.mscale, self.variant, self.decay, self.auto, delta - self.basis.error_mean,
-            self.evidence, DEFAULT_CONFIDENCE / max(self.candidates.n_alive, 1),
-        )  # fmt: skip
+        arrays, constants = self.packed()
+        best, score = candidate_measures(query.arrays, action, delta, *self.step_scalars(delta), arrays, constants)
+        return self.decide(best, score)
+
+    def step_scalars(self, delta: float) -> tuple[float, float]:
+        """The per-step numbers :func:`candidate_measures` takes besides ``delta``: the centred TD error and the
+        confidence of one test (``conjunction_tolerance="auto"``)."""
+        return delta - self.basis.error_mean, DEFAULT_CONFIDENCE / max(self.candidates.n_alive, 1)
+
+    def decide(self, best: int, score: float) -> Growth | None:
+        """Add the candidate :func:`candidate_measures` returned when it passes the tolerance (or the boundary) and
+        fits under the cap."""
         below = not self.auto and score < self.conjunction_tolerance  # auto: only a candidate past the boundary
         if best < 0 or below or not self.basis.can_grow(1):
             return None
@@ -152,35 +156,47 @@ class IBFDD:
         for owner, length in zip(np.asarray(state["added_owner"]), np.asarray(state["added_len"]), strict=True):
             self.added[int(owner)].append(tuple(atoms[pos : pos + int(length)]))
             pos += int(length)
-        self._idx = np.zeros(max(16, self.candidates.n_alive), dtype=np.int64)
-        self._val = np.zeros(self._idx.shape[0])
-        self._own = np.zeros(self._idx.shape[0], dtype=np.int64)
+        self._arrays = None
 
 
 @njit(cache=True)
-def _candidate_update(
-    idx, val, own, n, action, delta, stats, omega, mscale, variant, eps, auto, centred, evidence, confidence
-):  # pragma: no cover - compiled
-    """Add ``delta * phi`` (``phi`` the normal function, section 5.3) to the relevance of each active candidate owned
-    by ``action`` (or shared); return the one with the largest ``|rho|`` and that ``|rho|``. With ``auto``, also add
-    ``centred * phi`` to its growth evidence and return the candidate with the strongest evidence past the boundary
-    and its score (``(-1, 0)`` if none)."""
+def candidate_measures(query, action, delta, centred, confidence, arrays, constants):  # pragma: no cover - compiled
+    """Add ``delta * phi`` (``phi`` the normal function, section 5.3) to the relevance of each candidate active at
+    the state of ``query`` (``AtomQuery.arrays``) and owned by ``action`` (or shared); return the one with the
+    largest ``|rho|`` and that ``|rho|``. With ``auto``, also add ``centred * phi`` to its growth evidence and return
+    the candidate with the strongest evidence past the boundary and its score (``(-1, 0)`` if none).
+
+    The candidates are found as :meth:`TileSet.collect` finds tiles (from each active atom's anchor list) and measured
+    as they are found, in that order: no buffer of active candidates, whose number reaches tens of thousands on the
+    99-lane car. ``arrays`` and ``constants`` are what :meth:`IBFDD.packed` returns."""
+    mark, value, act, state = query
+    head, t_ints, pool, t_floats, stats, evidence = arrays
+    variant, eps, auto = constants
+    qid = state[0]
     best = -1
     best_abs = -1.0
     best_ev, ev_score = -1, 0.0
     floor = screen_floor(confidence)
-    for j in range(n):
-        if own[j] >= 0 and own[j] != action:
+    for j in range(state[1]):
+        a = act[j]
+        if a >= head.shape[0]:
             continue
-        c = idx[j]
-        phi = val[j] * mscale[c]
-        update_measure(stats, c, 0, delta * phi, eps)
-        r = abs(read_measure(stats[c, 0], stats[c, 1], stats[c, 2], omega[c], variant, eps))
-        if r > best_abs:
-            best_abs = r
-            best = c
-        if auto:
-            best_ev, ev_score = consider(evidence, c, centred * phi, floor, confidence, best_ev, ev_score)
+        c = head[a]
+        while c >= 0:
+            o = t_ints[c, OWNER]
+            if o < 0 or o == action:
+                on, v = tile_value(c, t_ints, pool, mark, value, qid)
+                if on:
+                    phi = v * t_floats[c, MSCALE]
+                    update_measure(stats, c, 0, delta * phi, eps)
+                    if auto:  # the candidate's relevance is kept (saved) but not read: the evidence decides
+                        best_ev, ev_score = consider(evidence, c, centred * phi, floor, confidence, best_ev, ev_score)
+                    else:
+                        r = abs(read_measure(stats[c, 0], stats[c, 1], stats[c, 2], t_floats[c, OMEGA], variant, eps))
+                        if r > best_abs:
+                            best_abs = r
+                            best = c
+            c = t_ints[c, NEXT]
     if auto:
         return best_ev, ev_score
     return best, best_abs

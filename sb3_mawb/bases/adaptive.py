@@ -16,6 +16,26 @@ from sb3_mawb.bases.growable import grown, restored
 from sb3_mawb.version import __version__
 from sb3_mawb.wavelets import KIND_BSPLINE, KIND_PERIODIC, Family, bspline_value
 
+#: columns of :class:`TileSet`'s blocks of integer and float fields, as compiled kernels read them
+START, LENGTH, ANCHOR, NEXT, PREV, ALIVE, OWNER = range(7)
+OMEGA, MSCALE = range(2)
+#: rows of :class:`AtomTable`'s integer and float blocks, as compiled kernels read them
+A_DIM, A_FAM, A_SCALE, A_RES, A_K = range(5)
+A_C, A_VC, A_LENGTH = range(3)
+
+
+def bind_rows(owner: object, block: np.ndarray, names: tuple[str, ...], axis: int = 0) -> None:
+    """Set ``owner.<name>`` to row ``i`` of ``block`` (column ``i`` with ``axis=1``) for the ``i``-th name: fields
+    kept in one array."""
+    for i, name in enumerate(names):
+        setattr(owner, name, block[i] if axis == 0 else block[:, i])
+
+
+def restored_rows(state: dict[str, Any], names: tuple[str, ...], dtype: type, n: int, axis: int = 0) -> np.ndarray:
+    """The block whose rows (columns with ``axis=1``) are the saved fields ``state[name]`` (``n`` entries each), with
+    room for at least one more entry (see :func:`~sb3_mawb.bases.growable.restored`)."""
+    return np.stack([restored(np.asarray(state[name]), dtype, n) for name in names], axis=axis)
+
 
 def support_length(a: float, b: float, resolution: int, translation: int) -> float:
     """``|[(k + a) / r, (k + b) / r] ∩ [0, 1]|``: the measure of one atom's support inside the unit interval."""
@@ -42,6 +62,8 @@ class AtomTable:
     INT_FIELDS = ("dim", "fam", "scale", "res", "k")
     FLOAT_FIELDS = ("c", "vc", "length")
     GROUP_FIELDS = ("g_dim", "g_fam", "g_res", "g_klo", "g_width", "g_off")
+    #: the fields live as the rows of three blocks (``ints``, ``floats``, ``groups``; each field a contiguous view),
+    #: so that a compiled kernel takes one array for each block: entering compiled code costs per array
 
     def __init__(
         self, families: FamilyTable, base_resolutions: list[int], binary: bool = False, normalise_values: bool = False
@@ -57,17 +79,22 @@ class AtomTable:
         self.binary = bool(binary)
         self.normalise_values = bool(normalise_values)
         self.n = 0
-        for name in self.INT_FIELDS:
-            setattr(self, name, np.zeros(16, dtype=np.int64))
-        for name in self.FLOAT_FIELDS:
-            setattr(self, name, np.zeros(16))
+        self.ints = np.zeros((len(self.INT_FIELDS), 16), dtype=np.int64)
+        self.floats = np.zeros((len(self.FLOAT_FIELDS), 16))
         self.n_groups = 0
-        for name in self.GROUP_FIELDS:
-            setattr(self, name, np.zeros(8, dtype=np.int64))
+        self.groups = np.zeros((len(self.GROUP_FIELDS), 8), dtype=np.int64)
+        self._bind()
         self.g_atoms = -np.ones(16, dtype=np.int64)
         self.g_pool_n = 0
         self._groups: dict[tuple[int, int, int], int] = {}
         self._atoms: dict[tuple[int, int, int, int], int] = {}
+        self._ranges: dict[tuple[int, int], tuple[int, int]] = {}
+
+    def _bind(self) -> None:
+        """Point every field at its row of its block (again after a block was reallocated)."""
+        bind_rows(self, self.ints, self.INT_FIELDS)
+        bind_rows(self, self.floats, self.FLOAT_FIELDS)
+        bind_rows(self, self.groups, self.GROUP_FIELDS)
 
     def resolution(self, fam: int, scale: int) -> int:
         """``base_resolution * 2**scale`` for family id ``fam``."""
@@ -75,8 +102,16 @@ class AtomTable:
 
     def exists(self, dim: int, fam: int, scale: int, k: int) -> bool:
         """Whether ``f(r s_d - k)`` meets the open unit interval (only such atoms are ever stored)."""
-        ks = self.families.families[fam].translations(self.resolution(fam, scale))
-        return bool(ks[0] <= k <= ks[-1])
+        lo, hi = self._translation_range(fam, scale)
+        return lo <= k <= hi
+
+    def _translation_range(self, fam: int, scale: int) -> tuple[int, int]:
+        """The first and last translation of family ``fam`` at ``scale`` that meet (0, 1) (computed once)."""
+        bounds = self._ranges.get((fam, scale))
+        if bounds is None:
+            ks = self.families.families[fam].translations(self.resolution(fam, scale))
+            bounds = self._ranges[(fam, scale)] = (int(ks[0]), int(ks[-1]))
+        return bounds
 
     def atom(self, dim: int, fam: int, scale: int, k: int) -> int:
         """The id of the atom ``(dim, fam, scale, k)``, created on first use."""
@@ -92,8 +127,10 @@ class AtomTable:
             raise ValueError(f"Translation {k} of {family.name} at resolution {res} does not meet (0, 1).")
         a = self.n
         self.n += 1
-        for name in self.INT_FIELDS + self.FLOAT_FIELDS:
-            setattr(self, name, grown(getattr(self, name), self.n, 0))
+        if self.n > self.ints.shape[1]:
+            self.ints = grown(self.ints, self.n, 0, axis=-1)
+            self.floats = grown(self.floats, self.n, 0, axis=-1)
+            self._bind()
         self.dim[a], self.fam[a], self.scale[a], self.res[a], self.k[a] = dim, fam, scale, res, k
         self.c[a] = 1.0 if self.binary else family.normaliser(res)
         self.vc[a] = self.c[a] if self.normalise_values else 1.0
@@ -111,8 +148,9 @@ class AtomTable:
         ks = family.translations(res)
         g = self.n_groups
         self.n_groups += 1
-        for name in self.GROUP_FIELDS:
-            setattr(self, name, grown(getattr(self, name), self.n_groups, 0))
+        if self.n_groups > self.groups.shape[1]:
+            self.groups = grown(self.groups, self.n_groups, 0, axis=-1)
+            self._bind()
         width = int(ks[-1] - ks[0] + 1)
         self.g_dim[g], self.g_fam[g], self.g_res[g] = dim, fam, res
         self.g_klo[g], self.g_width[g], self.g_off[g] = int(ks[0]), width, self.g_pool_n
@@ -127,8 +165,8 @@ class AtomTable:
         q.state[0] += 1
         f = self.families
         q.state[1] = _stamp_atoms(
-            s, f.ints, f.floats, f.tables, f.lengths, self.g_dim, self.g_fam, self.g_res, self.g_klo, self.g_width,
-            self.g_off, self.g_atoms, self.n_groups, self.vc, q.mark, q.value, q.state[0], q.active,
+            s, f.ints, f.floats, f.tables, f.lengths, self.groups, self.g_atoms, self.n_groups, self.floats, q.mark,
+            q.value, q.state[0], q.active,
         )  # fmt: skip
         return q.n
 
@@ -149,11 +187,10 @@ class AtomTable:
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`get_state` returned and rebuild the lookup dictionaries."""
         self.n, self.n_groups, self.g_pool_n = int(state["n"]), int(state["n_groups"]), int(state["g_pool_n"])
-        for name in self.INT_FIELDS + self.FLOAT_FIELDS:
-            arr = np.asarray(state[name])
-            setattr(self, name, restored(arr, getattr(self, name).dtype, self.n))
-        for name in self.GROUP_FIELDS:
-            setattr(self, name, restored(state[name], np.int64, self.n_groups))
+        self.ints = restored_rows(state, self.INT_FIELDS, np.int64, self.n)
+        self.floats = restored_rows(state, self.FLOAT_FIELDS, np.float64, self.n)
+        self.groups = restored_rows(state, self.GROUP_FIELDS, np.int64, self.n_groups)
+        self._bind()
         self.g_atoms = restored(state["g_atoms"], np.int64, self.g_pool_n, -1)
         self._groups = {(int(self.g_dim[g]), int(self.g_fam[g]), int(self.g_res[g])): g for g in range(self.n_groups)}
         self._atoms = {(int(self.dim[a]), int(self.fam[a]), int(self.res[a]), int(self.k[a])): a for a in range(self.n)}
@@ -164,7 +201,8 @@ class AtomQuery:
 
     ``mark[a] == qid`` marks atom ``a`` nonzero, with its value (as the learner sees it) in ``value[a]``;
     ``active[:n]`` lists them. A new query bumps ``qid`` instead of clearing ``mark``. ``qid`` and ``n`` live in
-    the array ``state`` so that compiled kernels can write them.
+    the array ``state`` so that compiled kernels can write them; :attr:`arrays` is ``(mark, value, active, state)``
+    as compiled kernels take them.
     """
 
     def __init__(self) -> None:
@@ -172,6 +210,7 @@ class AtomQuery:
         self.value = np.zeros(16)
         self.active = np.zeros(16, dtype=np.int64)
         self.state = np.zeros(2, dtype=np.int64)
+        self.arrays = (self.mark, self.value, self.active, self.state)
 
     @property
     def qid(self) -> int:
@@ -189,14 +228,18 @@ class AtomQuery:
             self.mark = grown(self.mark, n_atoms, -1)
             self.value = grown(self.value, n_atoms, 0.0)
             self.active = grown(self.active, n_atoms, 0)
+            self.arrays = (self.mark, self.value, self.active, self.state)
 
 
 @njit(cache=True)
 def _stamp_atoms(
-    s, fam_ints, fam_floats, fam_tables, fam_lengths, g_dim, g_fam, g_res, g_klo, g_width, g_off, g_atoms,
-    n_groups, a_vc, a_stamp, a_value, query_id, out,
+    s, fam_ints, fam_floats, fam_tables, fam_lengths, groups, g_atoms, n_groups, a_floats, a_stamp, a_value, query_id,
+    out,
 ):  # pragma: no cover - compiled  # fmt: skip
-    """Mark the atoms nonzero at ``s`` with ``query_id`` and their values; list them in ``out``; return the count."""
+    """Mark the atoms nonzero at ``s`` with ``query_id`` and their values; list them in ``out``; return the count.
+    ``groups`` and ``a_floats`` are :class:`AtomTable`'s blocks."""
+    g_dim, g_fam, g_res, g_klo, g_width, g_off = groups[0], groups[1], groups[2], groups[3], groups[4], groups[5]
+    a_vc = a_floats[1]
     m = 0
     for g in range(n_groups):
         fam = g_fam[g]
@@ -224,11 +267,23 @@ def _stamp_atoms(
 
 
 @njit(cache=True)
-def _collect_tiles(
-    act, n_act, a_stamp, a_value, query_id, head, t_next, t_start, t_len, pool, t_owner, idx, val, own
-):  # pragma: no cover - compiled
+def tile_value(t, t_ints, pool, a_stamp, a_value, query_id):  # pragma: no cover - compiled
+    """Whether every atom of tile ``t`` is active in the query ``query_id``, and then the product of their values
+    (in the tile's atom order)."""
+    v = 1.0
+    start = t_ints[t, START]
+    for p in range(start, start + t_ints[t, LENGTH]):
+        b = pool[p]
+        if a_stamp[b] != query_id:
+            return False, 0.0
+        v *= a_value[b]
+    return True, v
+
+
+@njit(cache=True)
+def _collect_tiles(act, n_act, a_stamp, a_value, query_id, head, t_ints, pool, idx, val, own):  # pragma: no cover
     """Tiles anchored at an active atom whose atoms are all active, with their values (products) and owners; return
-    the count (only the first ``len(idx)`` are written)."""
+    the count (only the first ``len(idx)`` are written). ``t_ints`` is :class:`TileSet`'s block of integer fields."""
     n = 0
     for j in range(n_act):
         a = act[j]
@@ -236,21 +291,14 @@ def _collect_tiles(
             continue
         t = head[a]
         while t >= 0:
-            v = 1.0
-            ok = True
-            for p in range(t_start[t], t_start[t] + t_len[t]):
-                b = pool[p]
-                if a_stamp[b] != query_id:
-                    ok = False
-                    break
-                v *= a_value[b]
+            ok, v = tile_value(t, t_ints, pool, a_stamp, a_value, query_id)
             if ok:
                 if n < idx.shape[0]:
                     idx[n] = t
                     val[n] = v
-                    own[n] = t_owner[t]
+                    own[n] = t_ints[t, OWNER]
                 n += 1
-            t = t_next[t]
+            t = t_ints[t, NEXT]
     return n
 
 
@@ -258,16 +306,10 @@ def _collect_tiles(
 def _adaptive_kernel(s, args, idx, val, own):  # pragma: no cover - compiled
     """Atoms then tiles active at ``s`` (:meth:`GrowingBasis.active_owned` in one call); the count may exceed
     ``len(idx)`` (then only ``len(idx)`` were written)."""
-    fi, ff, ft, fl, g_dim, g_fam, g_res, g_klo, g_width, g_off, g_atoms, n_groups, vc = args[:13]
-    mark, value, act, state, head, t_next, t_start, t_len, pool, t_owner = args[13:]
+    fi, ff, ft, fl, groups, g_atoms, n_groups, a_floats, mark, value, act, state, head, t_ints, pool = args
     state[0] += 1
-    state[1] = _stamp_atoms(
-        s, fi, ff, ft, fl, g_dim, g_fam, g_res, g_klo, g_width, g_off, g_atoms, n_groups[0], vc, mark, value, state[0],
-        act,
-    )  # fmt: skip
-    return _collect_tiles(
-        act, state[1], mark, value, state[0], head, t_next, t_start, t_len, pool, t_owner, idx, val, own
-    )
+    state[1] = _stamp_atoms(s, fi, ff, ft, fl, groups, g_atoms, n_groups[0], a_floats, mark, value, state[0], act)
+    return _collect_tiles(act, state[1], mark, value, state[0], head, t_ints, pool, idx, val, own)
 
 
 class TileSet:
@@ -287,19 +329,26 @@ class TileSet:
 
     INT_FIELDS = ("start", "length", "anchor", "next", "prev", "alive", "owner")
     FLOAT_FIELDS = ("omega", "mscale")
+    #: the fields live as the columns of two blocks, ``ints`` ``(capacity, 7)`` and ``floats`` ``(capacity, 2)``
+    #: (each field a view): a compiled kernel takes one array for each, and walking the active tiles (or the tens of
+    #: thousands of IBFDD candidates of the 99-lane car) reads one cache line of integers per tile, not four
 
     def __init__(self, atoms: AtomTable) -> None:
         self.atoms = atoms
         self.n = 0
         self.n_alive = 0
-        for name in self.INT_FIELDS:
-            setattr(self, name, np.zeros(16, dtype=np.int64))
-        for name in self.FLOAT_FIELDS:
-            setattr(self, name, np.zeros(16))
+        self.ints = np.zeros((16, len(self.INT_FIELDS)), dtype=np.int64)
+        self.floats = np.zeros((16, len(self.FLOAT_FIELDS)))
+        self._bind()
         self.pool = np.zeros(64, dtype=np.int64)
         self.pool_n = 0
         self.head = -np.ones(16, dtype=np.int64)
         self._keys: dict[tuple[int, ...], int] = {}
+
+    def _bind(self) -> None:
+        """Point every field at its column of its block (again after a block was reallocated)."""
+        bind_rows(self, self.ints, self.INT_FIELDS, axis=1)
+        bind_rows(self, self.floats, self.FLOAT_FIELDS, axis=1)
 
     def find(self, owner: int, atoms: tuple[int, ...]) -> int:
         """The id of the live tile of ``owner`` with atoms ``atoms`` (sorted by dimension), or -1."""
@@ -316,7 +365,7 @@ class TileSet:
     def atoms_of(self, tile: int) -> tuple[int, ...]:
         """The atom ids of ``tile`` (sorted by dimension)."""
         s = int(self.start[tile])
-        return tuple(int(a) for a in self.pool[s : s + int(self.length[tile])])
+        return tuple(self.pool[s : s + int(self.length[tile])].tolist())
 
     def add(self, owner: int, atoms: tuple[int, ...]) -> int:
         """Store the tile of ``owner`` with atoms ``atoms`` (from :meth:`canonical`; must not exist); return its id."""
@@ -325,16 +374,26 @@ class TileSet:
             raise ValueError(f"Tile {atoms} of owner {owner} already exists (id {self._keys[key]}).")
         t = self.n
         self.n += 1
-        for name in self.INT_FIELDS + self.FLOAT_FIELDS:
-            setattr(self, name, grown(getattr(self, name), self.n, 0))
-        self.pool = grown(self.pool, self.pool_n + len(atoms), 0)
-        self.pool[self.pool_n : self.pool_n + len(atoms)] = atoms
-        self.start[t], self.length[t], self.owner[t] = self.pool_n, len(atoms), owner
-        self.pool_n += len(atoms)
-        self.omega[t] = math.prod(float(self.atoms.length[a]) for a in atoms)
-        self.mscale[t] = math.prod(float(self.atoms.c[a] / self.atoms.vc[a]) for a in atoms)
-        self.anchor[t] = max(atoms, key=lambda a: (int(self.atoms.res[a]), int(self.atoms.dim[a])))
-        self.alive[t] = 1
+        if self.n > self.ints.shape[0]:
+            self.ints = grown(self.ints, self.n, 0)
+            self.floats = grown(self.floats, self.n, 0)
+            self._bind()
+        n_atoms = len(atoms)
+        if self.pool_n + n_atoms > self.pool.shape[0]:
+            self.pool = grown(self.pool, self.pool_n + n_atoms, 0)
+        at = self.atoms
+        omega = mscale = 1.0
+        anchor, finest = -1, (-1, -1)
+        for q, a in enumerate(atoms):
+            self.pool[self.pool_n + q] = a
+            omega *= float(at.length[a])
+            mscale *= float(at.c[a] / at.vc[a])
+            rank = (int(at.res[a]), int(at.dim[a]))
+            if rank > finest:
+                anchor, finest = a, rank
+        self.start[t], self.length[t], self.owner[t] = self.pool_n, n_atoms, owner
+        self.pool_n += n_atoms
+        self.omega[t], self.mscale[t], self.anchor[t], self.alive[t] = omega, mscale, anchor, 1
         self._link(t)
         self._keys[key] = t
         self.n_alive += 1
@@ -343,7 +402,8 @@ class TileSet:
     def _link(self, t: int) -> None:
         """Put live tile ``t`` at the head of its anchor's list."""
         anchor = int(self.anchor[t])
-        self.head = grown(self.head, anchor + 1, -1)
+        if anchor >= self.head.shape[0]:
+            self.head = grown(self.head, anchor + 1, -1)
         first = int(self.head[anchor])
         self.next[t], self.prev[t] = first, -1
         if first >= 0:
@@ -369,9 +429,8 @@ class TileSet:
         """Ids, values and owners of the live tiles whose atoms are all active in ``q``; return the count (which
         may exceed ``len(idx)``: then only ``len(idx)`` were written)."""
         return _collect_tiles(
-            q.active, q.state[1], q.mark, q.value, q.state[0], self.head, self.next, self.start, self.length,
-            self.pool, self.owner, idx, val, own,
-        )  # fmt: skip
+            q.active, q.state[1], q.mark, q.value, q.state[0], self.head, self.ints, self.pool, idx, val, own
+        )
 
     def live_ids(self) -> np.ndarray:
         """The ids of the live tiles."""
@@ -389,10 +448,9 @@ class TileSet:
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`get_state` returned and rebuild the identity dictionary."""
         self.n, self.n_alive, self.pool_n = int(state["n"]), int(state["n_alive"]), int(state["pool_n"])
-        for name in self.INT_FIELDS:
-            setattr(self, name, restored(state[name], np.int64, self.n))
-        for name in self.FLOAT_FIELDS:
-            setattr(self, name, restored(state[name], np.float64, self.n))
+        self.ints = restored_rows(state, self.INT_FIELDS, np.int64, self.n, axis=1)
+        self.floats = restored_rows(state, self.FLOAT_FIELDS, np.float64, self.n, axis=1)
+        self._bind()
         self.pool = restored(state["pool"], np.int64, self.pool_n)
         self.head = restored(state["head"], np.int64, 1, -1)
         self._keys = {(int(self.owner[t]), *self.atoms_of(t)): t for t in range(self.n) if self.alive[t]}
@@ -536,9 +594,8 @@ class GrowingBasis(AdaptiveBasis):
         query.ensure(self.atoms.n)
         at, f, ti = self.atoms, self.family_table, self.store
         return _adaptive_kernel, (
-            f.ints, f.floats, f.tables, f.lengths, at.g_dim, at.g_fam, at.g_res, at.g_klo, at.g_width, at.g_off,
-            at.g_atoms, np.full(1, at.n_groups), at.vc, query.mark, query.value, query.active, query.state, ti.head,
-            ti.next, ti.start, ti.length, ti.pool, ti.owner,
+            f.ints, f.floats, f.tables, f.lengths, at.groups, at.g_atoms, np.full(1, at.n_groups), at.floats,
+            query.mark, query.value, query.active, query.state, ti.head, ti.ints, ti.pool,
         )  # fmt: skip
 
     def active_into(self, s: np.ndarray, idx: np.ndarray, val: np.ndarray) -> int:

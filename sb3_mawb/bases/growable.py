@@ -5,19 +5,23 @@ from __future__ import annotations
 import numpy as np
 
 
-def grown(array: np.ndarray, size: int, fill: float | int = 0) -> np.ndarray:
+def grown(array: np.ndarray, size: int, fill: float | int = 0, axis: int = 0) -> np.ndarray:
     """``array`` itself if it has at least ``size`` rows, else a copy enlarged by capacity doubling (at least 16
     rows); the new rows hold ``fill``.
 
-    :param array: an array of any shape; rows are its first axis.
+    :param array: an array of any shape; rows are its axis ``axis`` (the first by default; the last for a block of
+        fields, one field a row, whose rows stay contiguous).
     :param size: the number of rows needed.
     :param fill: the value of the added rows.
+    :param axis: the axis that grows.
     """
-    if size <= array.shape[0]:
+    length = array.shape[axis]
+    if size <= length:
         return array
-    new_len = max(int(size), 2 * array.shape[0], 16)
-    out = np.full((new_len, *array.shape[1:]), fill, dtype=array.dtype)
-    out[: array.shape[0]] = array
+    shape = list(array.shape)
+    shape[axis] = max(int(size), 2 * length, 16)
+    out = np.full(shape, fill, dtype=array.dtype)
+    out[(slice(None),) * (axis % array.ndim) + (slice(0, length),)] = array
     return out
 
 
