@@ -140,7 +140,8 @@ def _mawb_measures(
 ):  # pragma: no cover - compiled
     """IBFDD's then AWR's measures of one step in one compiled call (:func:`~sb3_mawb.adaptation.ibfdd.
     candidate_measures`, :func:`~sb3_mawb.adaptation.awr.awr_measures`): the best candidate and its score, then
-    AWR's best function, its score and the sum and number of the active scores."""
+    AWR's best function, its score and the sum and number of the active scores. (numba's cache keys on this file
+    only: after editing either callee, touch this file or clear its ``__pycache__``, or the old code runs.)"""
     c, c_score = candidate_measures(query, action, delta, centred, confidence, ib_arrays, ib_constants)
     t, t_score, total, count = awr_measures(s, idx, val, own, n, action, delta, aw_arrays, aw_constants)
     return c, c_score, t, t_score, total, count
