@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from sb3_mawb.adaptation.auto import auto_step
 from sb3_mawb.bases.growable import grown
+from sb3_mawb.sarsa.step_size import auto_step
 
 #: a TD step size times error above this makes the update check, before writing, that no weight overflows
 LARGE_STEP = 1e10
@@ -166,7 +166,7 @@ def select_action(weights, idx, val, own, n, epsilon, u_explore, u_pick, q) -> i
 def sarsa_step(
     weights, shrink, tr_ids, tr_actions, tr_values, pos, count, idx0, val0, own0, n0, a0, reward, idx1, val1, n1,
     a1, bootstrap, end_episode, gamma, lam, threshold, replacing, alpha_bounds, alpha, auto, log_alpha, h, eta, xhat,
-    theta, tau,
+    theta, tau, start,
 ):  # pragma: no cover - compiled  # fmt: skip
     """One Sarsa(lambda) update for the transition ``(s, a0, reward, s', a1)``; return ``(delta, alpha, ok)``.
 
@@ -177,8 +177,9 @@ def sarsa_step(
     delta e``. Traces decay by ``gamma lambda`` after the update and are cleared when ``end_episode``.
 
     With ``auto`` the step sizes are per (function, action), AutoTIDBD with Autostep's normaliser
-    (:func:`sb3_mawb.adaptation.auto.auto_step`, arrays ``log_alpha``, ``h``, ``eta`` shaped like the weights, the
-    scratch ``xhat``, meta step ``theta`` and time constant ``tau``); otherwise pass :data:`NO_AUTO`'s arrays.
+    (:func:`sb3_mawb.sarsa.step_size.auto_step`, arrays ``log_alpha``, ``h``, ``eta`` shaped like the weights, the
+    scratch ``xhat``, meta step ``theta``, time constant ``tau`` and start fraction ``start``); otherwise pass
+    :data:`NO_AUTO`'s arrays.
 
     ``ok`` is False, with no weight written, when delta is not finite or the update would overflow a weight
     (divergence): the weights stay the last finite ones.
@@ -212,8 +213,8 @@ def sarsa_step(
             tr_values[p] += val0[j]
     if auto:
         auto_step(
-            weights, tr_ids, tr_actions, tr_values, pos, count, idx0, val0, own0, n0, a0, idx1, val1, n1, a1,
-            bootstrap, gamma, delta, log_alpha, h, eta, xhat, theta, tau,
+            weights, shrink, tr_ids, tr_actions, tr_values, pos, count, idx0, val0, own0, n0, a0, idx1, val1, n1, a1,
+            bootstrap, gamma, delta, log_alpha, h, eta, xhat, theta, tau, start,
         )  # fmt: skip
         step = 0.0  # auto_step has moved the weights
     else:
@@ -255,7 +256,7 @@ def sarsa_step(
 def learn_step(
     weights, shrink, tr_ids, tr_actions, tr_values, pos, count, log_alpha, h, eta, xhat, idx0, val0, own0, n0, a0,
     reward, idx1, val1, own1, n1, bootstrap, end_episode, gamma, lam, threshold, replacing, alpha_bounds, auto, theta,
-    tau, alpha, epsilon, u_explore, u_pick, q,
+    tau, start, alpha, epsilon, u_explore, u_pick, q,
 ):  # pragma: no cover - compiled  # fmt: skip
     """The learner's step after the features of s': the epsilon-greedy ``a'`` at s' (when ``bootstrap``), then
     :func:`sarsa_step`; return ``(a', delta, alpha, ok)``. One compiled call instead of two: the step's cost is
@@ -266,6 +267,6 @@ def learn_step(
     delta, alpha, ok = sarsa_step(
         weights, shrink, tr_ids, tr_actions, tr_values, pos, count, idx0, val0, own0, n0, a0, reward, idx1, val1, n1,
         a1, bootstrap, end_episode, gamma, lam, threshold, replacing, alpha_bounds, alpha, auto, log_alpha, h, eta,
-        xhat, theta, tau,
+        xhat, theta, tau, start,
     )  # fmt: skip
     return a1, delta, alpha, ok

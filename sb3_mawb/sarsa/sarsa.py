@@ -18,11 +18,11 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import FloatSchedule, safe_mean
 from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_wrapper
 
-from sb3_mawb.adaptation.auto import DEFAULT_META_STEP, DEFAULT_TAU
 from sb3_mawb.bases.base import Basis
 from sb3_mawb.bases.scaling import scale_into
 from sb3_mawb.sarsa.kernels import learn_step, select_action
 from sb3_mawb.sarsa.policies import ActiveSet, BasisExtractor, WaveletPolicy
+from sb3_mawb.sarsa.step_size import AUTO_START, DEFAULT_META_STEP, DEFAULT_TAU
 
 SelfAdaptiveLinearSarsa = TypeVar("SelfAdaptiveLinearSarsa", bound="AdaptiveLinearSarsa")
 
@@ -63,8 +63,9 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
     :param learning_rate: alpha0 for ``step_size="alpha_bounds"``, or the constant step size / schedule
         (a float or an SB3 schedule of the remaining progress) for ``step_size="constant"``; unused by ``"auto"``.
     :param step_size: ``"alpha_bounds"`` (default; one step size, lowered when a step would overshoot),
-        ``"constant"``, or ``"auto"`` (a step size per function and action, starting at ``1 / ||phi(s)||^2``
-        and shrunk by Autostep's normaliser, unchanged by rescaling the features; docs/ALGORITHMS.md section 5).
+        ``"constant"``, or ``"auto"`` (a step size per function and action, starting at
+        ``AUTO_START / ||phi(s)||^2`` = ``0.01 / ||phi(s)||^2`` (weighted by the basis' per-function shrink) and
+        shrunk by Autostep's normaliser, unchanged by rescaling the features; docs/ALGORITHMS.md section 5).
     :param gamma: the discount factor.
     :param trace_decay: lambda of Sarsa(lambda).
     :param exploration_rate: epsilon of the epsilon-greedy policy.
@@ -376,6 +377,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         self._constants = (
             self.gamma, self.trace_decay, self.trace_threshold, self.traces == "replacing",
             self.step_size == "alpha_bounds", self.step_size == "auto", DEFAULT_META_STEP, DEFAULT_TAU,
+            AUTO_START,
         )  # fmt: skip
         self.policy.epsilon = self.exploration_rate
         offset = int(self.action_space.start)
