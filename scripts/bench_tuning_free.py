@@ -154,24 +154,29 @@ def quick_protocol(protocol: Protocol, quick: bool) -> Protocol:
                                max_episode_steps=100)  # fmt: skip
 
 
-def growth_rows(quick: bool, scales: Sequence[int], domains: Sequence[str] | None) -> list[Row]:
+def growth_rows(
+    quick: bool, scales: Sequence[int], domains: Sequence[str] | None, step_size: str = "alpha_bounds"
+) -> list[Row]:
     """The growth table's configurations: default MAWB on the small domains at ``scales`` and on the 19-lane car
     at scales 0, 1, 2 (:data:`ADAPTIVE_PROTOCOL`), and on the 99-lane car (the scaling grid's protocol).
 
     :param quick: shorten every protocol (:func:`quick_protocol`).
     :param scales: scales of the small domains.
     :param domains: keep only these gymnasium ids (None: all).
+    :param step_size: the learner's step size; another than the thesis' alpha bounds runs as its own experiment
+        (``growth-auto``).
     """
-    experiment = "growth-quick" if quick else "growth"
+    experiment = ("growth-quick" if quick else "growth") + ("" if step_size == "alpha_bounds" else f"-{step_size}")
     protocol = quick_protocol(ADAPTIVE_PROTOCOL, quick)
+    sarsa, car_sarsa = ({**kw, "step_size": step_size} for kw in (SARSA_KWARGS, CAR_SARSA_KWARGS))
     rows = [
-        Row(Config(experiment, d, f"default MAWB s{j}", dict(SARSA_KWARGS), dict(basis="mawb", scale=j), protocol,
+        Row(Config(experiment, d, f"default MAWB s{j}", dict(sarsa), dict(basis="mawb", scale=j), protocol,
                    f"default_mawb_s{j}"), j, LAST_GROWTH)
         for d in SMALL_DOMAINS for j in scales
     ]  # fmt: skip
     car = dataclasses.replace(protocol, env_kwargs=dict(n_lanes=CAR_LANES))
     rows += [
-        Row(Config(experiment, "NLaneCar-v0", f"default MAWB s{j}", dict(CAR_SARSA_KWARGS),
+        Row(Config(experiment, "NLaneCar-v0", f"default MAWB s{j}", dict(car_sarsa),
                    dict(basis="mawb", scale=j), car, f"default_mawb_s{j}"), j, LAST_GROWTH)
         for j in CAR_SCALES
     ]  # fmt: skip
@@ -181,7 +186,7 @@ def growth_rows(quick: bool, scales: Sequence[int], domains: Sequence[str] | Non
         big = dataclasses.replace(big, episodes=2, adaptive_episodes=2, max_episode_steps=200)
     rows.append(
         Row(Config(experiment, "NLaneCar-v0", f"default MAWB s0 ({BIG_CAR_LANES} lanes)",
-                   dict(scaling.algorithm_kwargs), dict(basis="mawb", scale=0), big,
+                   {**scaling.algorithm_kwargs, "step_size": step_size}, dict(basis="mawb", scale=0), big,
                    f"default_mawb_s0_{BIG_CAR_LANES + 1}d"), 0, 1)
     )  # fmt: skip
     return [r for r in rows if not domains or r.config.domain in domains]
@@ -500,6 +505,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--scales", type=int, nargs="+", default=list(SMALL_SCALES),
                         help="scales of the small domains (default 1; docs/RESULTS.md has 1 and 2)")  # fmt: skip
     parser.add_argument("--domains", nargs="+", help=f"a subset of {[*SMALL_DOMAINS, 'NLaneCar-v0']}")
+    parser.add_argument("--growth-step-size", choices=("alpha_bounds", "auto"), default="alpha_bounds",
+                        help="the step size of the growth and throughput parts (default alpha bounds, the "
+                        "thesis' and the library's default)")  # fmt: skip
     parser.add_argument("--throughput-steps", type=int, default=5000, help="timed steps per measurement")
     parser.add_argument("--throughput-repeats", type=int, default=3, help="measurements per row; the median")
     # a smoke run of the script: every protocol cut to a few short episodes, results in "*-quick" folders
@@ -512,7 +520,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         raise ValueError(f"Unknown --domains {sorted(set(args.domains) - known)}; valid: {sorted(known)}.")
     results = args.results.resolve()
     parts = (args.only,) if args.only else ("growth", "throughput", "step")
-    rows = growth_rows(args.quick, args.scales, args.domains)
+    rows = growth_rows(args.quick, args.scales, args.domains, args.growth_step_size)
     tables = (
         ["**--quick: every protocol cut to a few short episodes; the verdicts below mean nothing.**"]
         if args.quick

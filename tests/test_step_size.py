@@ -95,14 +95,15 @@ def test_auto_step_finite_and_learns_on_the_walk(theta: float) -> None:
     assert error < 0.2  # 0.5 at w = 0
 
 
-def _step(w, la, h, eta, idx, val, shrink, delta_target=1.0):
-    """One terminal auto step from a fresh trace on the active ``idx`` (values ``val``), reward ``delta_target``."""
+def _step(w, la, h, eta, idx, val, shrink):
+    """One terminal :func:`auto_step` with reward 1 at a state whose active functions ``idx`` (values ``val``) hold
+    traces ``val`` and nothing else; returns the normaliser M."""
     n = len(idx)
     traces = TraceStore(w.shape[0], 1)
     traces.ids[:n], traces.values[:n], traces.pos[idx, 0], traces.count[0] = idx, val, np.arange(n), n
     return auto_step(
         w, shrink, traces.ids, traces.actions, traces.values, traces.pos, traces.count, idx, val,
-        -np.ones(n, dtype=np.int64), n, 0, idx, val, 0, 0, False, 1.0, delta_target, la, h, eta, np.zeros(n),
+        -np.ones(n, dtype=np.int64), n, 0, idx, val, 0, 0, False, 1.0, 1.0 - val @ w[idx, 0], la, h, eta, np.zeros(n),
         DEFAULT_META_STEP, DEFAULT_TAU, AUTO_START,
     )  # fmt: skip
 
@@ -150,8 +151,9 @@ def test_new_function_starts_afresh_and_others_keep_their_step_size() -> None:
     ],
 )
 def test_auto_step_never_diverges_and_stays_below_its_start(env_id: str, extractor: dict) -> None:
-    """The step sizes never rise above their start (theta = 0: the normaliser only shrinks them), so with
-    1 / ||phi||^2 >= the smallest start seen, every alpha is at most AUTO_START / min ||phi||^2; the weights stay
+    """With theta = 0 a step size never rises above its start AUTO_START / ||phi(s)||^2 (weighted by the shrink) at
+    the first state it is active in (the normaliser only shrinks it), so every alpha is at most AUTO_START over the
+    smallest ||phi(s)||^2 of any action (200 random states, with 1.5 x slack for states not drawn); the weights stay
     finite, growth included (split children and conjunctions start afresh)."""
     model = AdaptiveLinearSarsa(
         "WaveletPolicy", env_id, seed=0, step_size="auto", policy_kwargs=dict(features_extractor_kwargs=extractor)
