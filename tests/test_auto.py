@@ -11,12 +11,9 @@ import pytest
 from sb3_mawb import AdaptiveLinearSarsa
 from sb3_mawb.adaptation.auto import (
     DEFAULT_CONFIDENCE,
-    DEFAULT_META_STEP,
-    DEFAULT_TAU,
     EVIDENCE_WIDTH,
     MIN_SAMPLES,
     RelativeErrorRule,
-    auto_step,
     best_candidate,
     boundary_log_term,
     default_budget,
@@ -243,125 +240,6 @@ def test_relative_rule_is_invariant_to_reward_scale_and_keeps_its_rate() -> None
     assert all(step + 1 >= 100 * n for n, (step, _) in enumerate(base, start=1))  # the n-th split at step >= 100 n
 
 
-# ---------------------------------------------------------------- the auto step size on a synthetic TD problem
-
-N_STATES, N_ACTIONS, N_FEATURES = 7, 2, 5
-
-
-def _problem(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """A random walk on 7 states (ends at both sides, reward 1 on the right), 2 actions that both move at random;
-    sparse positive features (2-3 of 5 active per state). Returns the features (states x features) and the true
-    values of the non-terminal states (1/6 .. 5/6 for a symmetric walk with gamma 1)."""
-    rng = np.random.default_rng(seed)
-    feats = np.zeros((N_STATES, N_FEATURES))
-    for s in range(N_STATES):
-        on = rng.choice(N_FEATURES, size=2 + s % 2, replace=False)
-        feats[s, on] = rng.uniform(0.2, 1.0, size=on.size)
-    values = np.arange(N_STATES) / (N_STATES - 1)
-    return feats, values
-
-
-def _run_td(
-    feature_scale: float, steps: int, theta: float = DEFAULT_META_STEP, seed: int = 1
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """TD(lambda)-Sarsa on the walk with the auto step size on the sparse trace list of ``sarsa_step``; returns
-    the Q trajectory of state 3 every 100 steps, the final weights and the final Q of every state and action."""
-    feats, _ = _problem()
-    feats = feats * feature_scale
-    rng = np.random.default_rng(seed)
-    gamma, lam = 1.0, 0.9
-    cap = N_FEATURES * N_ACTIONS
-    w = np.zeros((N_FEATURES, N_ACTIONS))
-    log_alpha = np.full((N_FEATURES, N_ACTIONS), np.nan)
-    h = np.zeros((N_FEATURES, N_ACTIONS))
-    eta = np.zeros((N_FEATURES, N_ACTIONS))
-    xhat = np.zeros(cap)
-    tr_ids = np.zeros(cap, dtype=np.int64)
-    tr_actions = np.zeros(cap, dtype=np.int64)
-    tr_values = np.zeros(cap)
-    pos = -np.ones((N_FEATURES, N_ACTIONS), dtype=np.int64)
-    count = np.zeros(1, dtype=np.int64)
-
-    def active(s: int) -> tuple[np.ndarray, np.ndarray, int]:
-        idx = np.flatnonzero(feats[s]).astype(np.int64)
-        return idx, feats[s, idx].copy(), idx.size
-
-    traj = []
-    s, a = 3, int(rng.integers(N_ACTIONS))
-    for step in range(steps):
-        s1 = s + (1 if rng.random() < 0.5 else -1)
-        terminal = s1 in (0, N_STATES - 1)
-        reward = 1.0 if s1 == N_STATES - 1 else 0.0
-        a1 = int(rng.integers(N_ACTIONS))
-        idx0, val0, n0 = active(s)
-        idx1, val1, n1 = active(s1)
-        q_sa = float(val0 @ w[idx0, a])
-        q_next = 0.0 if terminal else float(val1 @ w[idx1, a1])
-        delta = reward + gamma * q_next - q_sa
-        for j in range(n0):  # accumulating traces on a0, as sarsa_step
-            p = pos[idx0[j], a]
-            if p < 0:
-                p = count[0]
-                count[0] += 1
-                pos[idx0[j], a] = p
-                tr_ids[p], tr_actions[p], tr_values[p] = idx0[j], a, 0.0
-            tr_values[p] += val0[j]
-        auto_step(
-            w, tr_ids, tr_actions, tr_values, pos, count, idx0, val0, -np.ones(n0, dtype=np.int64), n0, a, idx1, val1,
-            n1, a1, not terminal,
-            gamma, delta, log_alpha, h, eta, xhat, theta, DEFAULT_TAU,
-        )  # fmt: skip
-        tr_values[: count[0]] *= gamma * lam
-        if terminal:
-            pos[:] = -1
-            count[0] = 0
-            s, a = 3, int(rng.integers(N_ACTIONS))
-        else:
-            s, a = s1, a1
-        if step % 100 == 0:
-            traj.append(feats[3] @ w)
-    return np.asarray(traj), w, feats @ w
-
-
-@pytest.mark.parametrize("theta", [DEFAULT_META_STEP, 0.01])
-def test_auto_step_invariant_to_feature_scale(theta: float) -> None:
-    traj1, w1, q1 = _run_td(1.0, 5000, theta)
-    traj8, w8, q8 = _run_td(8.0, 5000, theta)
-    np.testing.assert_allclose(traj8, traj1, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(q8, q1, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(w8 * 8.0, w1, rtol=1e-9, atol=1e-12)
-
-
-@pytest.mark.parametrize("theta", [DEFAULT_META_STEP, 0.01])
-def test_auto_step_finite_and_learns_on_the_walk(theta: float) -> None:
-    # the 5 inner states' values are exactly representable (rank 5); measured mean errors 0.12-0.17 over
-    # theta in {0, 0.01, 0.05, 0.2} and 3 seeds (the walk is noisy and the step stays large)
-    _, values = _problem()
-    _, w, q = _run_td(1.0, 30_000, theta)
-    assert np.isfinite(w).all()
-    inner = slice(1, N_STATES - 1)
-    error = np.abs(q[inner] - values[inner, None]).mean()
-    assert error < 0.25  # 0.5 at w = 0
-
-
-def test_auto_step_by_hand_first_step() -> None:
-    # one active feature of value 2, terminal transition, delta = 1: alpha starts 1 / 4; the normaliser
-    # M = alpha e^2 = 1 leaves it; w = alpha delta e = 0.5 makes Q(s) = 1, the target
-    w = np.zeros((1, 1))
-    la, h, eta = np.full((1, 1), np.nan), np.zeros((1, 1)), np.zeros((1, 1))
-    tr_ids, tr_actions, tr_values = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.array([2.0])
-    pos, count = np.zeros((1, 1), dtype=np.int64), np.ones(1, dtype=np.int64)
-    idx, val = np.zeros(1, dtype=np.int64), np.array([2.0])
-    norm = auto_step(
-        w, tr_ids, tr_actions, tr_values, pos, count, idx, val, -np.ones(1, dtype=np.int64), 1, 0, idx, val, 0, 0,
-        False, 1.0, 1.0, la, h, eta, np.zeros(1), DEFAULT_META_STEP, DEFAULT_TAU,
-    )  # fmt: skip
-    assert norm == 1.0
-    assert math.exp(la[0, 0]) == pytest.approx(0.25, rel=1e-12)
-    assert w[0, 0] == pytest.approx(0.5, rel=1e-12)
-    assert h[0, 0] == pytest.approx(0.5, rel=1e-12)  # h (1 + alpha e x) + alpha delta e = 0 + 0.5
-
-
 # ---------------------------------------------------------------- the defaults, in the learner
 
 
@@ -416,18 +294,3 @@ def test_default_budget_caps_growth_with_one_warning() -> None:
         "WaveletPolicy", "Acrobot-v1", seed=0, policy_kwargs=dict(features_extractor_kwargs=kwargs)
     )
     assert thesis.basis.max_basis_size is None  # numeric tolerances: the thesis' mode, uncapped as before
-
-
-def test_auto_step_size_learns_mountain_car_with_a_fixed_basis() -> None:
-    model = AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0", seed=0, step_size="auto", exploration_rate=0.0)
-    model.learn(30_000)
-    lq = model.extractor.linear_q
-    active = ~np.isnan(lq.log_alpha)
-    assert active.any() and np.isfinite(lq.weights).all()
-    assert np.exp(lq.log_alpha[active]).max() <= 1.0  # started at 1 / ||phi||^2 <= 1 (B-splines sum to 1)
-    env = gym.make("MountainCar-v0")
-    obs, _ = env.reset(seed=1)
-    terminated = truncated = False
-    while not (terminated or truncated):
-        obs, _, terminated, truncated, _ = env.step(int(model.predict(obs, deterministic=True)[0]))
-    assert terminated  # the greedy policy reaches the goal within the 200-step limit

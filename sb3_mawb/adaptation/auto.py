@@ -21,12 +21,6 @@ MIN_SAMPLES = 30.0
 ERROR_MEAN_DECAY = 0.99
 #: functions per action and per state dimension in the default growth budget (:func:`default_budget`)
 BUDGET_PER_DIMENSION = 96
-#: AutoTIDBD's meta step size theta and normaliser time constant tau (Kearney et al. 2019, Mahmood et al. 2012);
-#: theta = 0 keeps only the start value and the normaliser: on MountainCar-v0 (fixed B-spline o2 s2, epsilon 0,
-#: mean of the last 10 of 400 episodes) theta = 0.001 gave -200 / -172 on seeds 0 / 1 against -159 / -151 at 0
-#: (theta = 0.01: -200 after 100 episodes, seed 0)
-DEFAULT_META_STEP = 0.0
-DEFAULT_TAU = 1e4
 #: :class:`RelativeErrorRule`: the best active function is split when its score ``O - |rho|`` is at least this
 #: multiple of the running mean score of the active functions. Homogeneous noise reaches at most 1.84 x in
 #: 100,000 steps (tests/test_auto.py, 4 seeds, Laplace noise the highest); 1.5 lets it through
@@ -244,83 +238,3 @@ def default_budget(n_dims: int, n_actions: int) -> int:
             "observation's dimension and the number of discrete actions."
         )
     return int(BUDGET_PER_DIMENSION * n_dims * n_actions)
-
-
-@njit(cache=True)
-def auto_step(
-    weights, tr_ids, tr_actions, tr_values, pos, count, idx0, val0, own0, n0, a0, idx1, val1, n1, a1, bootstrap,
-    gamma, delta, log_alpha, h, eta, xhat, theta, tau,
-):  # pragma: no cover - compiled  # fmt: skip
-    """AutoTIDBD (Kearney, Veeriah, Travnik, Pilarski & Sutton 2019; Autostep's normaliser from Mahmood, Sutton,
-    Degris & Pilarski 2012): per-(function, action) step sizes ``alpha = exp(log_alpha)``, then the weight update.
-
-    Call it where ``sarsa_step`` applies alpha bounds: after ``e <- gamma lambda e + phi(s)`` on ``a0`` and
-    before the traces decay; it replaces ``w <- w + alpha delta e``. For every trace entry p = (i, a), with
-    ``x_p = gamma phi(s', a1)_p - phi(s, a0)_p`` (nonzero only for the active pairs):
-
-    - ``eta <- max(|delta e h|, eta - alpha e x (|delta e h| - eta) / tau)``;
-    - ``log_alpha += theta delta e h / eta`` (where ``eta > 0``);
-    - ``M = max(-sum_p alpha_p e_p x_p, 1)``, ``log_alpha -= log M`` (the step never overshoots the TD error);
-    - ``w += alpha delta e``; ``h <- h max(1 + alpha e x, 0) + alpha delta e``.
-
-    Scaling every feature by ``c`` scales ``e, x`` by ``c``, ``h, w`` by ``1 / c`` and ``alpha`` by ``1 / c^2``
-    (through its start value), which leaves every other quantity, hence Q, unchanged.
-
-    A (function, action) whose ``log_alpha`` is NaN is new: at the first step it is active in it starts with
-    ``alpha = 1 / ||phi(s)||^2`` (normalised LMS: one step moves Q(s, a) by about the whole TD error; the
-    normaliser shrinks it where that overshoots), ``h = 0``, ``eta = 0``. The caller marks every row of a new,
-    split or conjoined function NaN (split children too: their weights are new, the parent's history is not theirs).
-
-    :param weights, log_alpha, h, eta: ``(capacity, n_actions)`` float64 arrays, updated in place.
-    :param own0: the owners of the functions active at s (-1: shared), as the learner's other kernels take them.
-    :param xhat: scratch float64 array of at least ``count[0]`` entries.
-    :param theta: the meta step size (:data:`DEFAULT_META_STEP`); ``tau``: the normaliser's time constant.
-    :return: ``M``, the normaliser of this step.
-    """
-    m = count[0]
-    for p in range(m):
-        xhat[p] = 0.0
-    phi_sq = 0.0
-    for j in range(n0):
-        if own0[j] < 0 or own0[j] == a0:  # the functions of action a0 (a per-action basis owns each function)
-            phi_sq += val0[j] * val0[j]
-    for j in range(n0):
-        i = idx0[j]
-        if (own0[j] < 0 or own0[j] == a0) and math.isnan(log_alpha[i, a0]) and phi_sq > 0.0:
-            # a new (function, action): the normalised-LMS step 1 / ||phi(s)||^2 at the first state it is active in
-            log_alpha[i, a0] = -math.log(phi_sq)
-            h[i, a0] = 0.0
-            eta[i, a0] = 0.0
-    if bootstrap:
-        for j in range(n1):
-            p = pos[idx1[j], a1]
-            if p >= 0:
-                xhat[p] += gamma * val1[j]
-    for j in range(n0):
-        p = pos[idx0[j], a0]
-        if p >= 0:
-            xhat[p] -= val0[j]
-    c = 0.0
-    for p in range(m):
-        i = tr_ids[p]
-        a = tr_actions[p]
-        e = tr_values[p]
-        alpha = math.exp(log_alpha[i, a])
-        g = delta * e * h[i, a]
-        ag = abs(g)
-        eta[i, a] = max(ag, eta[i, a] - alpha * e * xhat[p] * (ag - eta[i, a]) / tau)
-        if eta[i, a] > 0.0:
-            log_alpha[i, a] += theta * g / eta[i, a]
-        c -= math.exp(log_alpha[i, a]) * e * xhat[p]
-    norm = c if c > 1.0 else 1.0
-    shift = math.log(norm)
-    for p in range(m):
-        i = tr_ids[p]
-        a = tr_actions[p]
-        e = tr_values[p]
-        log_alpha[i, a] -= shift
-        alpha = math.exp(log_alpha[i, a])
-        weights[i, a] += alpha * delta * e
-        decay_h = 1.0 + alpha * e * xhat[p]
-        h[i, a] = h[i, a] * (decay_h if decay_h > 0.0 else 0.0) + alpha * delta * e
-    return norm
