@@ -21,6 +21,7 @@ import argparse
 import json
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -49,8 +50,11 @@ class LaneSlope(gym.RewardWrapper):
 
 
 def sweep_config(dims: int) -> Config:
-    """The scaling grid's configuration with ``dims`` state dimensions (``dims - 1`` lanes)."""
-    return next(c for c in grid("scaling") if c.protocol.env_kwargs["n_lanes"] + 1 == dims)
+    """The scaling grid's configuration with ``dims`` state dimensions (``dims - 1`` lanes) in the form this
+    investigation measured: one basis shared by the actions (the grid itself now runs the thesis' per-action form;
+    the seeds, a function of the label, are the same)."""
+    config = next(c for c in grid("scaling") if c.protocol.env_kwargs["n_lanes"] + 1 == dims)
+    return replace(config, extractor_kwargs={**config.extractor_kwargs, "per_action": False})
 
 
 def variant_model(variant: str, config: Config, seed: int) -> AdaptiveLinearSarsa:

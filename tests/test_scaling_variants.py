@@ -20,6 +20,7 @@ def test_each_variant_changes_one_setting(script) -> None:
     models = {v: script.variant_model(v, config, seed=0) for v in script.VARIANTS}
     kwargs = {v: m.policy_kwargs["features_extractor_kwargs"] for v, m in models.items()}
     assert kwargs["sweep"] == dict(config.extractor_kwargs)
+    assert kwargs["sweep"]["per_action"] is False  # the shared form the investigation measured
     assert kwargs["per_action"] == {**config.extractor_kwargs, "per_action": True}
     assert "split_tolerance" not in kwargs["default"] and kwargs["sweep"]["split_tolerance"] == 2.0
     assert [models[v].gamma for v in ("sweep", "gamma1", "slope")] == [0.99, 1.0, 0.99]
