@@ -51,6 +51,13 @@ def tolerances(domain: str) -> dict[str, float]:
     return {**DEFAULT_TOLERANCES, **TOLERANCES.get(domain, {})}
 
 
+def untuned_kwargs(entry: Entry, domain: str) -> dict[str, Any]:
+    """``entry``'s extractor keywords on ``domain`` before the tuned table: its own, plus the domain's
+    :func:`tolerances` it names."""
+    tol = tolerances(domain)
+    return {**entry.kwargs, **{name: tol[name] for name in entry.tolerances}}
+
+
 @cache
 def tuned_tolerances() -> dict[str, dict[str, dict[str, float]]]:
     """The table of :data:`TUNED_TOLERANCES_FILE` (empty if it does not exist)."""
@@ -160,6 +167,13 @@ def _adaptive_tiles(scale: int) -> dict[str, Any]:
 
 _SPLIT, _CONJ = ("split_tolerance",), ("conjunction_tolerance",)
 
+
+def _tuned_entry(id_: str, label: str, kwargs: dict[str, Any], name: str) -> Entry:
+    """A ch5/ch6 adaptive entry in the thesis mode whose tolerance ``name`` is its own tuned one (the domain's
+    untuned value where the table has none)."""
+    return Entry(id_, label, {**kwargs, **THESIS_MODE}, (name,), tuned=((name, id_),))
+
+
 #: table 3.4: the fixed bases with 4, 6 and 8 functions per dimension
 CH3_ENTRIES = tuple(
     Entry(id_, label, dict(basis="fixed", **kw))
@@ -189,10 +203,7 @@ CH3_ENTRIES = tuple(
 CH5_ENTRIES = (
     Entry("bspline_fixed_s1", "B-spline fixed s1", dict(basis="fixed", **_bspline(1))),
     Entry("bspline_fixed_s2", "B-spline fixed s2", dict(basis="fixed", **_bspline(2))),
-    Entry(
-        "bspline_awr_s1", "B-spline AWR s1", dict(basis="awr", **_bspline(1), **THESIS_MODE), _SPLIT,
-        tuned=(("split_tolerance", "bspline_awr_s1"),),
-    ),
+    _tuned_entry("bspline_awr_s1", "B-spline AWR s1", dict(basis="awr", **_bspline(1)), "split_tolerance"),
     Entry("tiles_fixed_s1", "tiles fixed s1", dict(basis="fixed", **_tiles(1))),
     Entry("tiles_fixed_s2", "tiles fixed s2", dict(basis="fixed", **_tiles(2))),
     Entry(
@@ -201,12 +212,6 @@ CH5_ENTRIES = (
         tuned=(("split_tolerance", "tiles_awr_s1"),),
     ),
 )  # fmt: skip
-
-
-def _tuned_entry(id_: str, label: str, kwargs: dict[str, Any], name: str) -> Entry:
-    """A ch5/ch6 adaptive entry in the thesis mode whose tolerance ``name`` is its own tuned one (the domain's
-    untuned value where the table has none)."""
-    return Entry(id_, label, {**kwargs, **THESIS_MODE}, (name,), tuned=((name, id_),))
 
 
 #: chapter 6: IFDD, IFDD+, IBFDD on tiles, IBFDD on order-2 B-splines; scales 1 and 2
@@ -337,9 +342,9 @@ def grid(experiment: str) -> list[Config]:
     exp = GRIDS[experiment]
     out = []
     for domain in exp.domains:
-        tol, tuned = tolerances(domain), tuned_tolerances().get(domain, {})
+        tuned = tuned_tolerances().get(domain, {})
         for e in exp.entries:
-            kwargs = {**e.kwargs, **{name: tol[name] for name in e.tolerances}}
+            kwargs = untuned_kwargs(e, domain)
             kwargs.update({name: tuned[src][name] for name, src in e.tuned if name in tuned.get(src, {})})
             out.append(
                 Config(exp.name, domain, e.label, dict(exp.algorithm_kwargs), kwargs, e.protocol or exp.protocol, e.id)

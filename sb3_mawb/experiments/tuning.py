@@ -37,13 +37,11 @@ from sb3_mawb.experiments.grids import (
     CH6_ENTRIES,
     DOMAINS,
     SARSA_KWARGS,
-    THESIS_MODE,
-    TILES_SPLIT_TOLERANCE,
     TUNED_TOLERANCES_FILE,
     Config,
     Entry,
     Protocol,
-    tolerances,
+    untuned_kwargs,
 )
 from sb3_mawb.experiments.runner import run_all, task_path
 
@@ -79,10 +77,8 @@ class Tuning:
 
     @property
     def start(self) -> float:
-        """Where the search starts: the untuned value of the grids."""
-        if self.name == "split_tolerance" and self.entry.kwargs.get("family") == "tiles":
-            return TILES_SPLIT_TOLERANCE
-        return tolerances(self.domain)[self.name]
+        """Where the search starts: the grids' untuned value."""
+        return untuned_kwargs(self.entry, self.domain)[self.name]
 
 
 def domain_shape(domain: str) -> tuple[int, int]:
@@ -184,9 +180,9 @@ def search(target: float, start: float) -> Generator[float, float, tuple[float, 
 
 
 def tuning_config(tuning: Tuning, value: float, cap: int) -> Config:
-    """The configuration of one tuning evaluation: the entry in the thesis mode with ``tuning.name = value``, its
-    basis capped at ``cap``, for :data:`TUNING_PROTOCOL`."""
-    kwargs = {**tuning.entry.kwargs, **THESIS_MODE, tuning.name: value, "max_basis_size": cap}
+    """The configuration of one tuning evaluation: the entry (in the thesis mode, as every adaptive entry of the
+    grids) with ``tuning.name = value``, its basis capped at ``cap``, for :data:`TUNING_PROTOCOL`."""
+    kwargs = {**tuning.entry.kwargs, tuning.name: value, "max_basis_size": cap}
     label = f"{tuning.entry.label} {tuning.name}={value:g}"
     return Config("tune", tuning.domain, label, dict(SARSA_KWARGS), kwargs, TUNING_PROTOCOL, tuning.entry.id)
 
@@ -208,9 +204,13 @@ class Outcome:
     tuning: Tuning
     target: float
     value: float
-    size: float
     sizes: dict[float, float]
     bracketed: bool
+
+    @property
+    def size(self) -> float:
+        """The median size the tuned value gave."""
+        return self.sizes[self.value]
 
 
 def tune_domains(
@@ -261,7 +261,7 @@ def tune_domains(
                 except StopIteration as stop:
                     value, measured, bracketed = stop.value
                     t = todo[i]
-                    outcomes.append(Outcome(t, targets[i], value, measured[value], measured, bracketed))
+                    outcomes.append(Outcome(t, targets[i], value, measured, bracketed))
                     tuned_sizes[t.domain][t.entry.id] = measured[value]
             asked = nxt
     order = {(t.domain, t.entry.id, t.name): k for k, t in enumerate(t for r in rounds for t in r[0] + r[1])}
