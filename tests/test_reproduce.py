@@ -163,21 +163,25 @@ def test_configs_have_plain_unique_ids_and_select_takes_ids_or_labels() -> None:
 
 
 def test_grid_is_its_data_with_the_domains_tolerances() -> None:
-    """NLaneCar-v0 overrides split 5.0 -> 2.0 and conjunction 0.2 -> 1.0; the five domains take the tuned table's
-    values, chapter 7 those of chapters 5 and 6 (AWR from scale 1, IBFDD at the same scale); every adaptive basis
-    of the thesis' grids is per action."""
+    """NLaneCar-v0 overrides split 5.0 -> 2.0 and conjunction 0.2 -> 1.0 before tuning; the five domains take the
+    tuned table's values, chapter 7 those of chapters 5 and 6 (AWR from scale 1, IBFDD at the same scale), the car
+    its own MAWB's at each scale; every adaptive basis of the thesis' grids is per action."""
+    assert grids.tolerances("NLaneCar-v0") == dict(split_tolerance=2.0, conjunction_tolerance=1.0, ifdd_threshold=1.0)
     car = {c.id: c for c in experiments.grid("car")}
     assert car["mawb_s0"].extractor_kwargs == dict(
         basis="mawb", family="bspline", order=2, scale=0, per_action=True, split_tolerance=2.0,
         conjunction_tolerance=1.0,
     )  # fmt: skip
-    assert car["ibfdd_s2"].extractor_kwargs == dict(
-        basis="ibfdd", family="bspline", order=2, scale=2, per_action=True, conjunction_tolerance=1.0
-    )
+    table = grids.tuned_tolerances()
+    car_s1 = table["NLaneCar-v0"]["mawb_s1"]
+    assert car["mawb_s1"].extractor_kwargs["split_tolerance"] == car_s1["split_tolerance"]
+    assert car["ibfdd_s1"].extractor_kwargs == dict(
+        basis="ibfdd", family="bspline", order=2, scale=1, per_action=True,
+        conjunction_tolerance=car_s1["conjunction_tolerance"],
+    )  # fmt: skip
     assert car["mawb_s1"].algorithm_kwargs["gamma"] == 0.99
     assert car["mawb_s1"].protocol == experiments.Protocol(100, 20, dict(n_lanes=19))
-    table = grids.tuned_tolerances()
-    assert set(table) == set(grids.DOMAINS)
+    assert set(table) == {*grids.DOMAINS, "NLaneCar-v0"}
     acro = table["Acrobot4D-v0"]
     ch7 = {(c.domain, c.id): c for c in experiments.grid("ch7")}
     assert ch7[("Acrobot4D-v0", "mawb_s2")].extractor_kwargs == dict(

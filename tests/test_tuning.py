@@ -118,3 +118,58 @@ def test_one_real_tuning_evaluation(tmp_path: Path) -> None:
     experiments.run_all([config], 1, tmp_path, progress=False)
     [size] = tuning.final_sizes(tmp_path, config, 1)
     assert 24 <= size <= 40
+
+
+def test_search_below_a_bound_takes_the_largest_basis_under_it() -> None:
+    """size = 20000 / tolerance, at most 6000: 2 (10000) -> 8 (2500, bracketed) -> 4 (5000); 4 is the smallest
+    tolerance under the bound, although 8 would not be nearer either; with no size under the bound, the nearest."""
+    asked, (value, sizes, bracketed) = drive(tuning.search(6000.0, 2.0, below=True), lambda v: 20000.0 / v)
+    assert asked == [2.0, 8.0, 4.0] and value == 4.0 and bracketed
+    # 7000 / v at most 6000: 2 (3500) -> 0.5 (14000, bracketed) -> 1 (7000): only 2 is under the bound; nearest rule
+    # would take 1 (log 7/6 < log 6/3.5)
+    _, (value, _, _) = drive(tuning.search(6000.0, 2.0, below=True), lambda v: 7000.0 / v)
+    assert value == 2.0
+    _, (value, _, _) = drive(tuning.search(6000.0, 2.0), lambda v: 7000.0 / v)
+    assert value == 1.0
+
+
+def test_car_tunings_move_both_tolerances_and_feed_car_and_scaling(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The car: one search per MAWB scale, bound 6000, cap 12000, gamma 0.99 on 19 lanes, conjunction = split / 2;
+    the table's values reach MAWB and IBFDD of the car grid at their scale and the scaling sweep (scale 0)."""
+    car = tuning.car_tunings()
+    assert [t.entry.id for t in car] == ["mawb_s0", "mawb_s1", "mawb_s2"]
+    assert tuning.tunings("NLaneCar-v0") == (car, [])
+    seen = []
+
+    def measure(batch):  # the basis shrinks with the split tolerance, more at larger scales
+        seen.extend(c for c, _ in batch)
+        return [(3 + c.extractor_kwargs["scale"]) * 4000.0 / c.extractor_kwargs["split_tolerance"] for c, _ in batch]
+
+    outcomes = tuning.tune_domains(["NLaneCar-v0"], seeds=1, results=tmp_path, measure=measure)
+    # s0: 12000 / v: 2 -> 6000 (at the bound) stays; s1: 16000 / v: 2 (8000) -> 8 (2000) -> 4 (4000)
+    assert [(o.value, o.size) for o in outcomes] == [(2.0, 6000.0), (4.0, 4000.0), (4.0, 5000.0)]
+    assert all(c.extractor_kwargs["conjunction_tolerance"] == c.extractor_kwargs["split_tolerance"] / 2 for c in seen)
+    assert {c.extractor_kwargs["max_basis_size"] for c in seen} == {12000}
+    assert all(c.protocol.env_kwargs == {"n_lanes": 19} and c.algorithm_kwargs["gamma"] == 0.99 for c in seen)
+    path = tmp_path / "tuned.json"
+    tuning.write_table(outcomes, path)
+    assert json.loads(path.read_text())["NLaneCar-v0"]["mawb_s1"] == {
+        "split_tolerance": 4.0, "conjunction_tolerance": 2.0,
+    }  # fmt: skip
+    monkeypatch.setattr(grids, "TUNED_TOLERANCES_FILE", path)
+    grids.tuned_tolerances.cache_clear()
+    try:
+        kw = {c.id: c.extractor_kwargs for c in experiments.select("car")}
+        assert (kw["mawb_s0"]["split_tolerance"], kw["mawb_s0"]["conjunction_tolerance"]) == (2.0, 1.0)
+        assert (kw["mawb_s1"]["split_tolerance"], kw["mawb_s1"]["conjunction_tolerance"]) == (4.0, 2.0)
+        assert kw["ibfdd_s1"]["conjunction_tolerance"] == 2.0 and "split_tolerance" not in kw["ibfdd_s1"]
+        assert kw["ibfdd_s2"]["conjunction_tolerance"] == 2.0
+        modes = {c.id: c.extractor_kwargs for c in experiments.select("car_modes")}
+        assert modes["ibfdd_s1_shared"]["conjunction_tolerance"] == 2.0 and not modes["ibfdd_s1_shared"]["per_action"]
+        sweep = [c.extractor_kwargs for c in experiments.select("scaling")]
+        assert {(k["split_tolerance"], k["conjunction_tolerance"]) for k in sweep} == {(2.0, 1.0)}
+        assert all(k["per_action"] for k in sweep)
+    finally:
+        grids.tuned_tolerances.cache_clear()

@@ -39,6 +39,9 @@ TUNED_TOLERANCES_FILE = Path(__file__).with_name("tuned_tolerances.json")
 THESIS_MODE: dict[str, Any] = dict(per_action=True)
 #: the 19-lane car task (section 7.4.6)
 CAR_LANES = 19
+#: the car's basis size in the thesis: "less than 6000 basis functions being employed" (section 7.4.6); its
+#: tolerances are tuned to the largest MAWB basis below it (:mod:`sb3_mawb.experiments.tuning`)
+CAR_MAX_FUNCTIONS = 6000
 #: lane counts of the scaling sweep: 10..100 state dimensions (section 7.4.6, figures 7.15-7.16)
 SCALING_LANES = tuple(range(9, 100, 10))
 
@@ -256,6 +259,18 @@ def _mawb_ibfdd(scales: Sequence[int]) -> tuple[Entry, ...]:
     )  # fmt: skip
 
 
+def _car_entries(scales: Sequence[int]) -> tuple[Entry, ...]:
+    """The car task (section 7.4.6): MAWB and IBFDD on order-2 B-splines at each scale, in the thesis mode. The car
+    has no chapter 5/6 runs to reuse, so MAWB's two tolerances are tuned on the car itself, per scale (entry
+    ``mawb_s<j>`` of the tuned table), and IBFDD takes MAWB's conjunction tolerance at its scale (chapter 7 gives
+    both methods equivalent tolerances)."""
+    return tuple(
+        replace(e, tuned=tuple((name, f"mawb_s{j}") for name in e.tolerances))
+        for j in scales
+        for e in _mawb_ibfdd((j,))
+    )
+
+
 def _mawb_families(scales: Sequence[int]) -> tuple[Entry, ...]:
     """Section 7.4.3 ("even in MAWB, B-splines outperform tile coding"): MAWB on order-2 B-splines and on tiles (AWR
     splitting tiles at :data:`TILES_SPLIT_TOLERANCE`) at each scale."""
@@ -303,16 +318,17 @@ GRIDS: dict[str, Experiment] = {
         Experiment("ch7_tiles", DOMAINS, _mawb_families((1, 2)), ADAPTIVE_PROTOCOL),
         # MAWB vs IBFDD on the 19-lane car at scales 0, 1, 2 (section 7.4.6)
         Experiment(
-            "car", ("NLaneCar-v0",), _mawb_ibfdd((0, 1, 2)),
+            "car", ("NLaneCar-v0",), _car_entries((0, 1, 2)),
             replace(ADAPTIVE_PROTOCOL, env_kwargs=dict(n_lanes=CAR_LANES)), dict(CAR_SARSA_KWARGS),
         ),
         # the two forms of adaptive basis side by side (docs/RESULTS.md, "Per-action or shared")
         Experiment("ch7_modes", DOMAINS, _modes(_mawb_ibfdd((1, 2))), ADAPTIVE_PROTOCOL),
         Experiment(
-            "car_modes", ("NLaneCar-v0",), _modes(_mawb_ibfdd((0, 1, 2))),
+            "car_modes", ("NLaneCar-v0",), _modes(_car_entries((0, 1, 2))),
             replace(ADAPTIVE_PROTOCOL, env_kwargs=dict(n_lanes=CAR_LANES)), dict(CAR_SARSA_KWARGS),
         ),
-        # MAWB (scale 0) on 9..99 lanes, 20 episodes capped at 1000 steps (the registered cap), adapting throughout
+        # MAWB (scale 0) on 9..99 lanes, 20 episodes capped at 1000 steps (the registered cap), adapting throughout,
+        # with the tolerances tuned on the 19-lane car at scale 0 (the thesis tuned at one width too)
         Experiment(
             "scaling", ("NLaneCar-v0",),
             tuple(
@@ -320,6 +336,7 @@ GRIDS: dict[str, Experiment] = {
                     f"mawb_s0_{n + 1}d", f"MAWB s0 {n + 1}D", dict(basis="mawb", **_bspline(0), **THESIS_MODE),
                     _SPLIT + _CONJ,
                     Protocol(episodes=20, adaptive_episodes=20, env_kwargs=dict(n_lanes=n), max_episode_steps=1000),
+                    tuned=(("split_tolerance", "mawb_s0"), ("conjunction_tolerance", "mawb_s0")),
                 )
                 for n in SCALING_LANES
             ),

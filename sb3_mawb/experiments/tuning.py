@@ -12,10 +12,15 @@ episodes (counted over the actions, as the thesis counts, with one basis per act
 - IFDD from ``j``: halfway, on a log scale, between its one-dimensional start and the complete tiling at scale
   ``j`` (the most its pairwise conjunctions can reach).
 - IFDD+ and IBFDD (tiles and B-splines) from ``j``: IFDD's size at scale ``j`` with its tuned threshold.
+- The car task (``NLaneCar-v0``, 19 lanes, 20 dimensions, where the two rules above give astronomical sizes): MAWB
+  from ``j`` below the thesis' "less than 6000 basis functions" (section 7.4.6), as near it as the search gets;
+  its split and conjunction tolerances move together (their untuned ratio 2 : 1), and IBFDD reuses the
+  conjunction tolerance (chapter 7's equivalent tolerances).
 
 A tolerance is searched over powers of 2 (:func:`search`): the basis shrinks as the tolerance grows, so the search
 walks by factors of 4 from a starting value until the target is bracketed, halves the bracket once, and keeps the
-value whose median size over the seeds is nearest the target on a log scale.
+value whose median size over the seeds is nearest the target on a log scale (for the car, the largest size below
+it).
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ import csv
 import json
 import math
 from collections.abc import Callable, Generator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -33,9 +38,13 @@ import numpy as np
 
 import sb3_mawb.envs  # noqa: F401  (registers the domains)
 from sb3_mawb.experiments.grids import (
+    CAR_LANES,
+    CAR_MAX_FUNCTIONS,
+    CAR_SARSA_KWARGS,
     CH5_ENTRIES,
     CH6_ENTRIES,
     DOMAINS,
+    GRIDS,
     SARSA_KWARGS,
     TUNED_TOLERANCES_FILE,
     Config,
@@ -47,8 +56,12 @@ from sb3_mawb.experiments.runner import run_all, task_path
 
 #: a tuning run is the protocol's adaptive phase: 20 episodes, after which the thesis' basis is frozen
 TUNING_PROTOCOL = Protocol(episodes=20, adaptive_episodes=20)
-#: the basis of a tuning run is capped at this many times its target (a larger one only says "too many")
+#: the basis of a tuning run is capped at this many times its target (a larger one only says "too many"); twice
+#: the bound for a ``below:`` rule, where anything above the bound is too many
 CAP_FACTOR = 8
+BELOW_CAP_FACTOR = 2
+#: the car task's domain id (its tunings are :func:`car_tunings`)
+CAR_DOMAIN = "NLaneCar-v0"
 #: the search's resolution: tolerances are powers of this factor apart at the end
 FACTOR = 2.0
 #: the keywords tuned
@@ -64,9 +77,14 @@ class Tuning:
     :param domain: a registered gymnasium id.
     :param entry: the ch5 or ch6 entry (its ``id`` keys the tuned table).
     :param name: the keyword tuned: ``split_tolerance``, ``conjunction_tolerance`` or ``ifdd_threshold``.
-    :param rule: ``"next_scale"`` (AWR), ``"half_tiling"`` (IFDD) or ``"match:<entry id>"`` (IFDD+, IBFDD: the size
-        that entry reached with its tuned tolerance).
+    :param rule: ``"next_scale"`` (AWR), ``"half_tiling"`` (IFDD), ``"match:<entry id>"`` (IFDD+, IBFDD: the size
+        that entry reached with its tuned tolerance) or ``"below:<n>"`` (the car: the largest basis of at most
+        ``n`` functions).
     :param scale: the entry's starting scale ``j`` (``2^j + 2`` functions or tiles per dimension).
+    :param linked: ``(keyword, factor)`` pairs set to ``factor`` times the tuned value in every evaluation and in
+        the table (the car's conjunction tolerance moves with its split tolerance).
+    :param algorithm_kwargs: the experiment's Sarsa keywords (the car: gamma 0.99).
+    :param env_kwargs: keywords for ``gymnasium.make`` (the car: 19 lanes).
     """
 
     domain: str
@@ -74,6 +92,23 @@ class Tuning:
     name: str
     rule: str
     scale: int
+    linked: tuple[tuple[str, float], ...] = ()
+    algorithm_kwargs: dict[str, Any] = field(default_factory=lambda: dict(SARSA_KWARGS))
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def below(self) -> bool:
+        """Whether the target is a bound to stay below (``below:``) rather than a size to get near."""
+        return self.rule.startswith("below:")
+
+    @property
+    def cap_factor(self) -> int:
+        """How many times its target a tuning run's basis may grow."""
+        return BELOW_CAP_FACTOR if self.below else CAP_FACTOR
+
+    def keywords(self, value: float) -> dict[str, float]:
+        """The keywords one tuned ``value`` sets: ``name`` and the ``linked`` ones."""
+        return {self.name: value, **{k: factor * value for k, factor in self.linked}}
 
     @property
     def start(self) -> float:
@@ -119,12 +154,35 @@ def target_size(tuning: Tuning, tuned_sizes: dict[str, float] | None = None) -> 
         if not tuned_sizes or other not in tuned_sizes:
             raise ValueError(f"{tuning.entry.id} on {tuning.domain} matches {other}, which is not tuned yet.")
         return tuned_sizes[other]
+    if tuning.below:
+        return float(tuning.rule.removeprefix("below:"))
     raise ValueError(f"Unknown tuning rule {tuning.rule!r}.")
 
 
+def car_tunings() -> list[Tuning]:
+    """The car's tolerances: MAWB's at each scale of the ``car`` grid, split and conjunction together (module
+    docstring); IBFDD's entries read MAWB's conjunction tolerance (``grids._car_entries``)."""
+    out = []
+    for e in GRIDS["car"].entries:
+        if e.kwargs["basis"] != "mawb":
+            continue
+        start = untuned_kwargs(e, CAR_DOMAIN)
+        ratio = start["conjunction_tolerance"] / start["split_tolerance"]
+        out.append(
+            Tuning(
+                CAR_DOMAIN, e, "split_tolerance", f"below:{CAR_MAX_FUNCTIONS}", _scale(e),
+                linked=(("conjunction_tolerance", ratio),), algorithm_kwargs=dict(CAR_SARSA_KWARGS),
+                env_kwargs=dict(n_lanes=CAR_LANES),
+            )
+        )  # fmt: skip
+    return out
+
+
 def tunings(domain: str) -> tuple[list[Tuning], list[Tuning]]:
-    """The tolerances of ``domain`` in two rounds: those with a fixed target (AWR, IFDD), then those matching IFDD
-    (IFDD+, IBFDD)."""
+    """The tolerances of ``domain`` in two rounds: those with a fixed target (AWR, IFDD; the car's), then those
+    matching IFDD (IFDD+, IBFDD)."""
+    if domain == CAR_DOMAIN:
+        return car_tunings(), []
     first, second = [], []
     for e in CH5_ENTRIES:
         if e.kwargs["basis"] == "awr":
@@ -145,7 +203,9 @@ def _scale(entry: Entry) -> int:
     return int(entry.id.rsplit("_s", 1)[1])
 
 
-def search(target: float, start: float) -> Generator[float, float, tuple[float, dict[float, float], bool]]:
+def search(
+    target: float, start: float, below: bool = False
+) -> Generator[float, float, tuple[float, dict[float, float], bool]]:
     """Find the power-of-2 tolerance whose basis size is nearest ``target`` on a log scale (module docstring).
 
     A generator: it yields a tolerance to measure and is sent back the size measured there; it returns the chosen
@@ -156,6 +216,8 @@ def search(target: float, start: float) -> Generator[float, float, tuple[float, 
 
     :param target: the size wanted, > 0.
     :param start: the first tolerance measured (rounded to a power of 2).
+    :param below: choose the largest size at most ``target`` (the smallest such tolerance) instead of the nearest;
+        the nearest if none is below.
     """
     sizes: dict[float, float] = {}
     value = FACTOR ** round(math.log(start, FACTOR))
@@ -176,15 +238,20 @@ def search(target: float, start: float) -> Generator[float, float, tuple[float, 
     def distance(v: float) -> tuple[float, float]:
         return abs(math.log(max(sizes[v], 1.0) / target)), -v
 
+    under = [v for v in sizes if sizes[v] <= target]
+    if below and under:
+        return min(under), sizes, bracketed
     return min(sizes, key=distance), sizes, bracketed
 
 
 def tuning_config(tuning: Tuning, value: float, cap: int) -> Config:
     """The configuration of one tuning evaluation: the entry (in the thesis mode, as every adaptive entry of the
-    grids) with ``tuning.name = value``, its basis capped at ``cap``, for :data:`TUNING_PROTOCOL`."""
-    kwargs = {**tuning.entry.kwargs, tuning.name: value, "max_basis_size": cap}
+    grids) with ``tuning.name = value`` (and its linked keywords), its basis capped at ``cap``, for
+    :data:`TUNING_PROTOCOL` on the tuning's environment keywords."""
+    kwargs = {**tuning.entry.kwargs, **tuning.keywords(value), "max_basis_size": cap}
     label = f"{tuning.entry.label} {tuning.name}={value:g}"
-    return Config("tune", tuning.domain, label, dict(SARSA_KWARGS), kwargs, TUNING_PROTOCOL, tuning.entry.id)
+    protocol = replace(TUNING_PROTOCOL, env_kwargs=dict(tuning.env_kwargs))
+    return Config("tune", tuning.domain, label, dict(tuning.algorithm_kwargs), kwargs, protocol, tuning.entry.id)
 
 
 def final_sizes(results: Path, config: Config, seeds: int) -> list[int]:
@@ -248,8 +315,8 @@ def tune_domains(
     for phase in (0, 1):
         todo = [t for r in rounds for t in r[phase]]
         targets = [target_size(t, tuned_sizes[t.domain]) for t in todo]
-        caps = [max(int(CAP_FACTOR * tg), 1) for tg in targets]
-        searches = [search(tg, t.start) for t, tg in zip(todo, targets, strict=True)]
+        caps = [max(int(t.cap_factor * tg), 1) for t, tg in zip(todo, targets, strict=True)]
+        searches = [search(tg, t.start, t.below) for t, tg in zip(todo, targets, strict=True)]
         asked: dict[int, float] = {i: next(s) for i, s in enumerate(searches)}
         while asked:
             batch = [(tuning_config(todo[i], v, caps[i]), i) for i, v in asked.items()]
@@ -272,7 +339,7 @@ def tuned_table(outcomes: Sequence[Outcome]) -> dict[str, dict[str, dict[str, fl
     """domain -> entry id -> {keyword: tuned value}: the contents of :data:`TUNED_TOLERANCES_FILE`."""
     table: dict[str, dict[str, dict[str, float]]] = {}
     for o in outcomes:
-        table.setdefault(o.tuning.domain, {}).setdefault(o.tuning.entry.id, {})[o.tuning.name] = o.value
+        table.setdefault(o.tuning.domain, {}).setdefault(o.tuning.entry.id, {}).update(o.tuning.keywords(o.value))
     return table
 
 
@@ -293,19 +360,25 @@ def outcome_rows(outcomes: Sequence[Outcome]) -> list[str]:
     for o in outcomes:
         measured = ", ".join(f"{v:g}: {s:,.0f}" for v, s in sorted(o.sizes.items()))
         note = "" if o.bracketed else " (not bracketed)"
+        names = " / ".join(o.tuning.keywords(o.value))
+        tuned = " / ".join(f"{v:g}" for v in o.tuning.keywords(o.value).values())
+        bound = "at most " if o.tuning.below else ""
         rows.append(
-            f"| {o.tuning.domain} | {o.tuning.entry.label} | {o.tuning.name} | {o.target:,.0f} | {measured} | "
-            f"{o.value:g}{note} | {o.size:,.0f} |"
+            f"| {o.tuning.domain} | {o.tuning.entry.label} | {names} | {bound}{o.target:,.0f} | {measured} | "
+            f"{tuned}{note} | {o.size:,.0f} |"
         )
     return rows
 
 
 __all__ = [
+    "BELOW_CAP_FACTOR",
     "CAP_FACTOR",
+    "CAR_DOMAIN",
     "KEYWORDS",
     "TUNING_PROTOCOL",
     "Outcome",
     "Tuning",
+    "car_tunings",
     "complete_size",
     "linear_size",
     "outcome_rows",
