@@ -111,3 +111,62 @@ def test_rules_stop_measuring_once_nothing_they_grow_fits_under_the_cap() -> Non
     assert basis.n_basis == 20 and not np.array_equal(model.extractor.weights, weights)
     fresh = make_adaptive_basis(2, "mawb", 3, False, split_tolerance=0.5, conjunction_tolerance=0.1)
     assert not fresh.spent(1)  # no cap was refused yet (and none is set)
+
+
+def _listed(ib, query) -> int:
+    """The candidates in the lists of the atoms active in ``query``, counted by walking them in Python."""
+    from sb3_mawb.bases.adaptive import NEXT
+
+    head, ints = ib.candidates.head, ib.candidates.ints
+    total = 0
+    for a in query.active[: query.n]:
+        if a < head.shape[0]:
+            c = head[a]
+            while c >= 0:
+                total, c = total + 1, ints[c, NEXT]
+    return total
+
+
+def test_auto_conjunctions_measure_the_candidate_lists_in_rotation() -> None:
+    """40-D at scale 0 (120 atoms, 7,020 candidates, most active at a state): the first cycle is one step that walks
+    every active atom's list; the next cycle's stride brings the candidates walked a step to at most
+    WALK_PER_ACTIVE_FUNCTION per active function, and at its phase ``p`` only the lists of the atoms ``a`` with
+    ``(a + p) % stride == 0`` are walked, so after the cycle every active candidate holds exactly 2 samples. The
+    thesis' tolerance measures every list every step. The rotation is saved."""
+    from sb3_mawb.adaptation.auto import COL_T, WALK_PER_ACTIVE_FUNCTION
+
+    basis = make_adaptive_basis(40, "ibfdd", per_action=False, order=2, scale=0)
+    ib = basis.ibfdd
+    assert ib.auto and basis.n_candidates == 120 * 117 // 2
+    s = np.full(40, 0.3)
+    query, idx, val, own, n = active(basis, s)
+    listed = _listed(ib, query)
+    basis.adapt(s, query, idx, val, own, n, 0, 1.0)
+    assert (ib.phase, ib.cycle, ib.walked, ib.walk) == (0, 1, 0, listed)
+    on = np.flatnonzero(ib.evidence[: ib.candidates.n, COL_T] > 0)
+    assert len(on) > 0.9 * listed  # every active candidate got its first sample
+    stride = -(-listed // (WALK_PER_ACTIVE_FUNCTION * n))
+    assert stride > 3
+    for p in range(stride):
+        query, idx, val, own, n = active(basis, s)
+        basis.adapt(s, query, idx, val, own, n, 0, 1.0)
+        assert ib.cycle == stride
+        t = ib.evidence[on, COL_T]
+        assert t.min() == 1.0 if p < stride - 1 else t.min() == 2.0
+        assert t.max() == 2.0 and 0 < np.count_nonzero(t == 2.0) <= (p + 1) * len(on) / stride * 1.5
+        if p == 1:
+            state = basis.get_state()
+            again = make_adaptive_basis(40, "ibfdd", per_action=False, order=2, scale=0)
+            again.set_state(state)
+            assert (again.ibfdd.phase, again.ibfdd.cycle, again.ibfdd.walked, again.ibfdd.walk) == (
+                2, stride, ib.walked, listed
+            )  # fmt: skip
+    np.testing.assert_array_equal(ib.evidence[on, COL_T], 2.0)
+    assert (ib.phase, ib.walk) == (0, listed)  # the cycle walked each list once
+    # the thesis' numeric tolerance: every active candidate every step
+    thesis = make_adaptive_basis(40, "ibfdd", per_action=False, order=2, scale=0, conjunction_tolerance=1e9)
+    for _ in range(3):
+        query, idx, val, own, n = active(thesis, s)
+        thesis.adapt(s, query, idx, val, own, n, 0, 1.0)
+        assert thesis.ibfdd.cycle == 1
+    assert np.all(thesis.ibfdd.stats[on, 0] == 3.0)

@@ -27,6 +27,10 @@ BUDGET_PER_DIMENSION = 96
 SPLIT_RATIO = 2.0
 #: the EWMA weight of that running mean: a time constant of 1,000 steps, ten horizons of the measures
 SCORE_SCALE_DECAY = 0.999
+#: with ``conjunction_tolerance="auto"`` a step measures about this many conjunction candidates per active function
+#: at most (the rest in rotation, :class:`~sb3_mawb.adaptation.ibfdd.IBFDD`), so that the adaptive step costs a
+#: bounded multiple of the Sarsa update, which is linear in the active functions
+WALK_PER_ACTIVE_FUNCTION = 8
 
 
 class RelativeErrorRule:

@@ -96,15 +96,14 @@ class RuleBasis(GrowingBasis):
         ):  # MAWB away from the cap: IBFDD's conjunction cannot stop AWR's measures, so both measure in one call
             ib_arrays, ib_constants = ibfdd.packed()
             aw_arrays, aw_constants = awr.packed()
-            centred, confidence = ibfdd.step_scalars(delta)
-            c, c_score, t, t_score, total, count = _mawb_measures(
-                s, query.arrays, idx, val, own, n, action, delta, centred, confidence, ib_arrays, ib_constants,
-                aw_arrays, aw_constants,
+            c, c_score, walked, t, t_score, total, count = _mawb_measures(
+                s, query.arrays, idx, val, own, n, action, delta, ibfdd.step_scalars(delta, n), ib_arrays,
+                ib_constants, aw_arrays, aw_constants,
             )  # fmt: skip
-            # the usual step grows nothing: a numeric tolerance is checked here first (decide checks it again)
-            conjoin = c >= 0 and (ibfdd.auto or c_score >= ibfdd.conjunction_tolerance)
+            # the usual step grows nothing: a numeric split tolerance is checked here first (decide checks it again);
+            # IBFDD's decide also counts the step for its rotation
             split = t >= 0 and (awr.auto or t_score >= awr.split_tolerance)
-            growth = ibfdd.decide(c, c_score) if conjoin else None
+            growth = ibfdd.decide(c, c_score, walked)
             change = awr.decide(t, t_score, total, count) if split else None
         else:  # one rule, or MAWB near its cap: IBFDD's conjunction may stop AWR's measures, so each rule in turn
             growth = change = None
@@ -136,12 +135,16 @@ class RuleBasis(GrowingBasis):
 
 @njit(cache=True)
 def _mawb_measures(
-    s, query, idx, val, own, n, action, delta, centred, confidence, ib_arrays, ib_constants, aw_arrays, aw_constants
+    s, query, idx, val, own, n, action, delta, ib_scalars, ib_arrays, ib_constants, aw_arrays, aw_constants
 ):  # pragma: no cover - compiled
     """IBFDD's then AWR's measures of one step in one compiled call (:func:`~sb3_mawb.adaptation.ibfdd.
-    candidate_measures`, :func:`~sb3_mawb.adaptation.awr.awr_measures`): the best candidate and its score, then
-    AWR's best function, its score and the sum and number of the active scores. (numba's cache keys on this file
-    only: after editing either callee, touch this file or clear its ``__pycache__``, or the old code runs.)"""
-    c, c_score = candidate_measures(query, action, delta, centred, confidence, ib_arrays, ib_constants)
+    candidate_measures`, :func:`~sb3_mawb.adaptation.awr.awr_measures`): the best candidate, its score and the
+    candidates walked, then AWR's best function, its score and the sum and number of the active scores.
+    ``ib_scalars`` is :meth:`IBFDD.step_scalars`. (numba's cache keys on this file only: after editing either
+    callee, touch this file or clear its ``__pycache__``, or the old code runs.)"""
+    centred, confidence, stride, phase = ib_scalars
+    c, c_score, walked = candidate_measures(
+        query, action, delta, centred, confidence, stride, phase, ib_arrays, ib_constants
+    )
     t, t_score, total, count = awr_measures(s, idx, val, own, n, action, delta, aw_arrays, aw_constants)
-    return c, c_score, t, t_score, total, count
+    return c, c_score, walked, t, t_score, total, count

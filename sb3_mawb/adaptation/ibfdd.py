@@ -7,7 +7,13 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from sb3_mawb.adaptation.auto import DEFAULT_CONFIDENCE, EVIDENCE_WIDTH, consider, screen_floor
+from sb3_mawb.adaptation.auto import (
+    DEFAULT_CONFIDENCE,
+    EVIDENCE_WIDTH,
+    WALK_PER_ACTIVE_FUNCTION,
+    consider,
+    screen_floor,
+)
 from sb3_mawb.adaptation.measures import WIDTH, check_decay, read_measure, update_measure, variant_code
 from sb3_mawb.bases.adaptive import MSCALE, NEXT, OMEGA, OWNER, AtomQuery, GrowingBasis, TileSet, tile_value
 from sb3_mawb.bases.base import Growth, with_prefix, without_prefix
@@ -30,7 +36,13 @@ class IBFDD:
 
     With ``conjunction_tolerance="auto"`` (the factory's default) each candidate keeps the count, sum and sum of
     squares of its samples ``(delta - mean delta) * phi``, and the active candidate with the strongest evidence past
-    the time-uniform boundary of :mod:`sb3_mawb.adaptation.auto` joins (docs/ALGORITHMS.md section 9).
+    the time-uniform boundary of :mod:`sb3_mawb.adaptation.auto` joins (docs/ALGORITHMS.md section 9). A step then
+    looks at no more than about :data:`~sb3_mawb.adaptation.auto.WALK_PER_ACTIVE_FUNCTION` candidates per active
+    function: where more are active (tens of thousands at scale 0 on the 99-lane car) the active atoms' candidate
+    lists are taken in rotation, in cycles of ``stride`` steps: at phase ``p`` of a cycle the lists of the atoms
+    ``a`` with ``(a + p) % stride == 0``, so each atom's list once a cycle, ``stride`` set at the start of each cycle
+    from the candidates the last cycle walked (:meth:`step_scalars`). The rotation does not look at the samples, so
+    each candidate's test stays valid on the samples it gets.
 
     :param basis: the basis it grows.
     :param conjunction_tolerance: ``tau_c``, or ``"auto"``.
@@ -56,6 +68,9 @@ class IBFDD:
         self.evidence = np.zeros((64, EVIDENCE_WIDTH))
         #: per owner, the conjunctions added so far
         self.added: dict[int, list[tuple[int, ...]]] = {owner: [] for owner in basis.owners}
+        #: ``conjunction_tolerance="auto"``: the rotation's step within its cycle, the cycle's stride, the candidates
+        #: walked so far in this cycle and in the whole last cycle (0 before one: the first cycle is one full step)
+        self.phase, self.cycle, self.walked, self.walk = 0, 1, 0, 0
         atoms = basis.initial_atoms
         dims = basis.atoms.dim
         for owner in basis.owners:
@@ -97,17 +112,37 @@ class IBFDD:
         if self.basis.spent(1):  # the basis is at its cap: no conjunction can join, the measures would go unused
             return None
         arrays, constants = self.packed()
-        best, score = candidate_measures(query.arrays, action, delta, *self.step_scalars(delta), arrays, constants)
-        return self.decide(best, score)
+        best, score, walked = candidate_measures(
+            query.arrays, action, delta, *self.step_scalars(delta, n), arrays, constants
+        )
+        return self.decide(best, score, walked)
 
-    def step_scalars(self, delta: float) -> tuple[float, float]:
-        """The per-step numbers :func:`candidate_measures` takes besides ``delta``: the centred TD error and the
-        confidence of one test (``conjunction_tolerance="auto"``)."""
-        return delta - self.basis.error_mean, DEFAULT_CONFIDENCE / max(self.candidates.n_alive, 1)
+    def step_scalars(self, delta: float, n: int) -> tuple[float, float, int, int]:
+        """The per-step numbers :func:`candidate_measures` takes besides ``delta``: the centred TD error, the
+        confidence of one test (``conjunction_tolerance="auto"``), the rotation's stride and phase. A new cycle
+        (phase 0) takes the smallest stride that brings the candidates the last cycle walked to at most
+        ``WALK_PER_ACTIVE_FUNCTION * n`` a step (1 in the thesis' mode).
 
-    def decide(self, best: int, score: float) -> Growth | None:
+        :param delta: the TD error.
+        :param n: the number of functions active at this step.
+        """
+        if self.auto and self.phase == 0:
+            self.cycle = max(1, -(-self.walk // (WALK_PER_ACTIVE_FUNCTION * max(n, 1))))
+        return (
+            delta - self.basis.error_mean,
+            DEFAULT_CONFIDENCE / max(self.candidates.n_alive, 1),
+            self.cycle,
+            self.phase,
+        )
+
+    def decide(self, best: int, score: float, walked: int) -> Growth | None:
         """Add the candidate :func:`candidate_measures` returned when it passes the tolerance (or the boundary) and
-        fits under the cap."""
+        fits under the cap; advance the rotation by this step, which walked ``walked`` candidates."""
+        if self.auto:
+            self.walked += walked
+            self.phase += 1
+            if self.phase == self.cycle:
+                self.phase, self.walk, self.walked = 0, self.walked, 0
         below = not self.auto and score < self.conjunction_tolerance  # auto: only a candidate past the boundary
         if best < 0 or below or not self.basis.can_grow(1):
             return None
@@ -143,6 +178,7 @@ class IBFDD:
         state["added_owner"] = np.asarray([owner for owner, _ in order], dtype=np.int64)
         state["added_len"] = np.asarray([len(k) for _, k in order], dtype=np.int64)
         state["added_atoms"] = np.asarray([a for _, k in order for a in k], dtype=np.int64)
+        state["rotation"] = np.asarray([self.phase, self.cycle, self.walked, self.walk], dtype=np.int64)
         return state
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -156,15 +192,22 @@ class IBFDD:
         for owner, length in zip(np.asarray(state["added_owner"]), np.asarray(state["added_len"]), strict=True):
             self.added[int(owner)].append(tuple(atoms[pos : pos + int(length)]))
             pos += int(length)
+        rotation = (
+            [int(v) for v in state["rotation"]] if "rotation" in state else [0, 1, 0, 0]
+        )  # saved before the rotation
+        self.phase, self.cycle, self.walked, self.walk = rotation
         self._arrays = None
 
 
 @njit(cache=True)
-def candidate_measures(query, action, delta, centred, confidence, arrays, constants):  # pragma: no cover - compiled
+def candidate_measures(
+    query, action, delta, centred, confidence, stride, phase, arrays, constants
+):  # pragma: no cover - compiled
     """Add ``delta * phi`` (``phi`` the normal function, section 5.3) to the relevance of each candidate active at
     the state of ``query`` (``AtomQuery.arrays``) and owned by ``action`` (or shared); return the one with the
-    largest ``|rho|`` and that ``|rho|``. With ``auto``, also add ``centred * phi`` to its growth evidence and return
-    the candidate with the strongest evidence past the boundary and its score (``(-1, 0)`` if none).
+    largest ``|rho|``, that ``|rho|`` and the number of candidates walked. With ``auto``, also add ``centred * phi``
+    to its growth evidence and return the candidate with the strongest evidence past the boundary and its score
+    (``(-1, 0)`` if none); only the lists of the atoms ``a`` with ``(a + phase) % stride == 0`` are walked.
 
     The candidates are found as :meth:`TileSet.collect` finds tiles (from each active atom's anchor list) and measured
     as they are found, in that order: no buffer of active candidates, whose number reaches tens of thousands on the
@@ -177,26 +220,28 @@ def candidate_measures(query, action, delta, centred, confidence, arrays, consta
     best_abs = -1.0
     best_ev, ev_score = -1, 0.0
     floor = screen_floor(confidence)
+    walked = 0
     for j in range(state[1]):
         a = act[j]
-        if a >= head.shape[0]:
+        if a >= head.shape[0] or (a + phase) % stride != 0:
             continue
         c = head[a]
         while c >= 0:
+            walked += 1
             o = t_ints[c, OWNER]
             if o < 0 or o == action:
                 on, v = tile_value(c, t_ints, pool, mark, value, qid)
                 if on:
                     phi = v * t_floats[c, MSCALE]
-                    update_measure(stats, c, 0, delta * phi, eps)
-                    if auto:  # the candidate's relevance is kept (saved) but not read: the evidence decides
+                    if auto:  # the evidence decides; the relevance (the thesis' measure) is not kept
                         best_ev, ev_score = consider(evidence, c, centred * phi, floor, confidence, best_ev, ev_score)
                     else:
+                        update_measure(stats, c, 0, delta * phi, eps)
                         r = abs(read_measure(stats[c, 0], stats[c, 1], stats[c, 2], t_floats[c, OMEGA], variant, eps))
                         if r > best_abs:
                             best_abs = r
                             best = c
             c = t_ints[c, NEXT]
     if auto:
-        return best_ev, ev_score
-    return best, best_abs
+        return best_ev, ev_score, walked
+    return best, best_abs, walked
