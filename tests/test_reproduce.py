@@ -53,11 +53,11 @@ def tiny_results(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_grids_cover_the_thesis_experiments() -> None:
     """Table 3.4's 19 bases on the five domains; 6/24/20 adaptive configs; car at 3 scales x 2; 10 sweep dims; the
-    per-action/shared comparisons double ch7 and the car."""
+    per-action/shared comparisons double ch7 and the car; the tuning-free grid has 9 bases."""
     counts = {e: len(experiments.grid(e)) for e in experiments.EXPERIMENTS}
     assert counts == {
         "ch3": 19 * 5, "ch5": 6 * 5, "ch6": 8 * 5, "ch7": 4 * 5, "ch7_tiles": 4 * 5, "car": 6,
-        "ch7_modes": 2 * 4 * 5, "car_modes": 2 * 6, "scaling": 10,
+        "ch7_modes": 2 * 4 * 5, "car_modes": 2 * 6, "scaling": 10, "tuning_free": 9 * 5,
     }  # fmt: skip
     sweep = experiments.grid("scaling")
     assert [c.protocol.env_kwargs["n_lanes"] + 1 for c in sweep] == list(range(10, 101, 10))
@@ -449,3 +449,23 @@ def test_first_episode_dip_and_instability_tables() -> None:
     # runs cut to one episode (reproduce.py --episodes 1; a frozen phase of one episode) have no dip or instability
     short = df[df["episode"] == 0].assign(episode=lambda d: d["episode"] + 20 * (d["experiment"] == "ch7"))
     assert plot_results.table_first_episode_dip(short) == "" and plot_results.table_instability(short) == ""
+
+
+def test_tuning_free_grid_sets_no_tolerance_and_no_mode() -> None:
+    """The tuning-free grid is what a user who sets no keyword runs: the adaptive bases of chapters 5-7 with only
+    ``basis``, the family and the scale (tolerances, budget and mode at their defaults), beside the fixed
+    B-splines; every comparison names two of its labels."""
+    configs = experiments.select("tuning_free", ["Acrobot4D-v0"])
+    kwargs = {c.id: c.extractor_kwargs for c in configs}
+    assert list(kwargs) == [
+        "bspline_fixed_s1", "bspline_fixed_s2", "bspline_awr_s1", "ifdd_s1", "ibfdd_s1", "mawb_s1", "ifdd_s2",
+        "ibfdd_s2", "mawb_s2",
+    ]  # fmt: skip
+    assert kwargs["mawb_s2"] == dict(basis="mawb", family="bspline", order=2, scale=2)
+    assert kwargs["ifdd_s1"] == dict(basis="ifdd", family="tiles", n_tiles=4)
+    for kw in kwargs.values():
+        assert not set(kw) & {"split_tolerance", "conjunction_tolerance", "ifdd_threshold", "per_action",
+                              "max_basis_size"}  # fmt: skip
+    labels = {c.label for c in configs}
+    assert all({a, b} <= labels for _, a, b in grids.COMPARISONS["tuning_free"])
+    assert configs[0].protocol == grids.ADAPTIVE_PROTOCOL and configs[0].algorithm_kwargs == grids.SARSA_KWARGS

@@ -291,6 +291,26 @@ def _mawb_families(scales: Sequence[int]) -> tuple[Entry, ...]:
     )  # fmt: skip
 
 
+def _tuning_free() -> tuple[Entry, ...]:
+    """The tuning-free defaults beside the thesis mode: the adaptive bases of chapters 5-7 with no tolerance keyword
+    (``"auto"``), the default growth budget and one shared basis, as a user who sets no keyword gets them; the
+    B-spline fixed bases at scales 1 and 2 as references."""
+    fixed = tuple(e for e in CH5_ENTRIES if e.id in ("bspline_fixed_s1", "bspline_fixed_s2"))
+    adaptive = (
+        Entry("bspline_awr_s1", "B-spline AWR s1", dict(basis="awr", **_bspline(1))),
+        *(
+            entry
+            for j in (1, 2)
+            for entry in (
+                Entry(f"ifdd_s{j}", f"IFDD s{j}", dict(basis="ifdd", **_tiles(j))),
+                Entry(f"ibfdd_s{j}", f"IBFDD s{j}", dict(basis="ibfdd", **_bspline(j))),
+                Entry(f"mawb_s{j}", f"MAWB s{j}", dict(basis="mawb", **_bspline(j))),
+            )
+        ),
+    )
+    return fixed + adaptive
+
+
 def _modes(entries: Sequence[Entry]) -> tuple[Entry, ...]:
     """Each entry with one growing basis per action (the thesis' form) and with one basis shared by all actions."""
     return tuple(
@@ -321,6 +341,8 @@ GRIDS: dict[str, Experiment] = {
             "car", ("NLaneCar-v0",), _car_entries((0, 1, 2)),
             replace(ADAPTIVE_PROTOCOL, env_kwargs=dict(n_lanes=CAR_LANES)), dict(CAR_SARSA_KWARGS),
         ),
+        # the tuning-free defaults (no tolerance, the default budget, a shared basis) on the chapters' domains
+        Experiment("tuning_free", DOMAINS, _tuning_free(), ADAPTIVE_PROTOCOL),
         # the two forms of adaptive basis side by side (docs/RESULTS.md, "Per-action or shared")
         Experiment("ch7_modes", DOMAINS, _modes(_mawb_ibfdd((1, 2))), ADAPTIVE_PROTOCOL),
         Experiment(
@@ -443,4 +465,10 @@ COMPARISONS: dict[str, list[tuple[str, str, str]]] = {
     ],
     "ch7": [(f"MAWB vs. IBFDD (s{j})", f"MAWB s{j}", f"IBFDD s{j}") for j in (1, 2)],
     "car": [(f"MAWB vs. IBFDD (s{j})", f"MAWB s{j}", f"IBFDD s{j}") for j in (0, 1, 2)],
+    "tuning_free": [
+        ("AWR vs. fixed basis (s1)", "B-spline AWR s1", "B-spline fixed s1"),
+        *[(f"IBFDD vs. IFDD (s{j})", f"IBFDD s{j}", f"IFDD s{j}") for j in (1, 2)],
+        *[(f"MAWB vs. IBFDD (s{j})", f"MAWB s{j}", f"IBFDD s{j}") for j in (1, 2)],
+        *[(f"MAWB vs. fixed basis (s{j})", f"MAWB s{j}", f"B-spline fixed s{j}") for j in (1, 2)],
+    ],
 }
