@@ -155,8 +155,9 @@ def quick_protocol(protocol: Protocol, quick: bool) -> Protocol:
 
 
 def growth_rows(
-    quick: bool, scales: Sequence[int], domains: Sequence[str] | None, step_size: str = "alpha_bounds"
-) -> list[Row]:
+    quick: bool, scales: Sequence[int], domains: Sequence[str] | None, step_size: str = "alpha_bounds",
+    budget: int | None = None,
+) -> list[Row]:  # fmt: skip
     """The growth table's configurations: default MAWB on the small domains at ``scales`` and on the 19-lane car
     at scales 0, 1, 2 (:data:`ADAPTIVE_PROTOCOL`), and on the 99-lane car (the scaling grid's protocol).
 
@@ -165,19 +166,23 @@ def growth_rows(
     :param domains: keep only these gymnasium ids (None: all).
     :param step_size: the learner's step size; another than the thesis' alpha bounds runs as its own experiment
         (``growth-auto``).
+    :param budget: ``max_basis_size`` instead of the default ``"auto"`` budget, as its own experiment
+        (``growth-budget1536``).
     """
     experiment = ("growth-quick" if quick else "growth") + ("" if step_size == "alpha_bounds" else f"-{step_size}")
+    experiment += "" if budget is None else f"-budget{budget}"
+    cap = {} if budget is None else dict(max_basis_size=budget)
     protocol = quick_protocol(ADAPTIVE_PROTOCOL, quick)
     sarsa, car_sarsa = ({**kw, "step_size": step_size} for kw in (SARSA_KWARGS, CAR_SARSA_KWARGS))
     rows = [
-        Row(Config(experiment, d, f"default MAWB s{j}", dict(sarsa), dict(basis="mawb", scale=j), protocol,
+        Row(Config(experiment, d, f"default MAWB s{j}", dict(sarsa), dict(basis="mawb", scale=j, **cap), protocol,
                    f"default_mawb_s{j}"), j, LAST_GROWTH)
         for d in SMALL_DOMAINS for j in scales
     ]  # fmt: skip
     car = dataclasses.replace(protocol, env_kwargs=dict(n_lanes=CAR_LANES))
     rows += [
         Row(Config(experiment, "NLaneCar-v0", f"default MAWB s{j}", dict(car_sarsa),
-                   dict(basis="mawb", scale=j), car, f"default_mawb_s{j}"), j, LAST_GROWTH)
+                   dict(basis="mawb", scale=j, **cap), car, f"default_mawb_s{j}"), j, LAST_GROWTH)
         for j in CAR_SCALES
     ]  # fmt: skip
     scaling = GRIDS["scaling"]
@@ -186,7 +191,7 @@ def growth_rows(
         big = dataclasses.replace(big, episodes=2, adaptive_episodes=2, max_episode_steps=200)
     rows.append(
         Row(Config(experiment, "NLaneCar-v0", f"default MAWB s0 ({BIG_CAR_LANES} lanes)",
-                   {**scaling.algorithm_kwargs, "step_size": step_size}, dict(basis="mawb", scale=0), big,
+                   {**scaling.algorithm_kwargs, "step_size": step_size}, dict(basis="mawb", scale=0, **cap), big,
                    f"default_mawb_s0_{BIG_CAR_LANES + 1}d"), 0, 1)
     )  # fmt: skip
     return [r for r in rows if not domains or r.config.domain in domains]
@@ -508,6 +513,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--growth-step-size", choices=("alpha_bounds", "auto"), default="alpha_bounds",
                         help="the step size of the growth and throughput parts (default alpha bounds, the "
                         "thesis' and the library's default)")  # fmt: skip
+    parser.add_argument("--growth-budget", type=int, default=None,
+                        help="max_basis_size of the growth part instead of the default budget (a probe of the "
+                        "budget; the table then compares it, not the defaults)")  # fmt: skip
     parser.add_argument("--throughput-steps", type=int, default=5000, help="timed steps per measurement")
     parser.add_argument("--throughput-repeats", type=int, default=3, help="measurements per row; the median")
     # a smoke run of the script: every protocol cut to a few short episodes, results in "*-quick" folders
@@ -520,7 +528,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         raise ValueError(f"Unknown --domains {sorted(set(args.domains) - known)}; valid: {sorted(known)}.")
     results = args.results.resolve()
     parts = (args.only,) if args.only else ("growth", "throughput", "step")
-    rows = growth_rows(args.quick, args.scales, args.domains, args.growth_step_size)
+    if args.growth_budget is not None and args.growth_budget < 1:
+        raise ValueError(f"--growth-budget must be >= 1 functions, got {args.growth_budget}.")
+    rows = growth_rows(args.quick, args.scales, args.domains, args.growth_step_size, args.growth_budget)
     tables = (
         ["**--quick: every protocol cut to a few short episodes; the verdicts below mean nothing.**"]
         if args.quick

@@ -39,6 +39,18 @@ def test_growth_rows_use_defaults_only(bench) -> None:
     assert bench.is_big_car(big.config) and not any(bench.is_big_car(r.config) for r in car)
 
 
+def test_growth_budget_probe_is_its_own_experiment(bench) -> None:
+    """``--growth-budget N`` adds ``max_basis_size=N`` to every growth row and keeps its runs apart from the
+    defaults' (another experiment name, so other seeds and files)."""
+    default = bench.growth_rows(quick=False, scales=[1], domains=["Pinball-v0"])
+    probe = bench.growth_rows(quick=False, scales=[1], domains=["Pinball-v0"], budget=1536)
+    assert [r.config.extractor_kwargs for r in probe] == [dict(basis="mawb", scale=1, max_basis_size=1536)]
+    assert probe[0].config.experiment == "growth-budget1536" and default[0].config.experiment == "growth"
+    assert probe[0].config.key != default[0].config.key
+    with pytest.raises(ValueError, match="--growth-budget must be >= 1"):
+        bench.main(["--only", "growth", "--growth-budget", "0"])
+
+
 def test_step_configs_sweep(bench) -> None:
     configs = bench.step_configs(quick=False, domains=None)
     assert len(configs) == 2 * 3 * 8
