@@ -79,7 +79,8 @@ Ref = tuple[str, float, float, float]  # (label and table, mean return of the la
 #: "ch6: number of basis functions" (section "Chapter 6: IBFDD vs IFDD": IBFDD on B-splines and on tiles); scales
 #: 0-2 of the car from "car: mean return over the last 5 episodes" and "car: number of basis functions" (section
 #: "The 19-lane car task": split 2.0, conjunction 1.0). Pinball at scale 1, "(pinball)": the published map, from the
-#: section "Pinball on the published map: the adaptive references" (the scale-2 rows are the former map's).
+#: section "Pinball on the published map: the adaptive references" (version 0.1's scale-2 rows were the former map's
+#: and are left out).
 HAND_SET: dict[tuple[str, int], list[Ref]] = {
     ("Acrobot4D-v0", 1): [("MAWB s1 (ch7)", -162.2, 17.9, 4351), ("IBFDD s1 (ch7)", -118.9, 4.5, 229),
                           ("IBFDD B-spline s1 (ch6)", -121.2, 9.1, 245), ("IBFDD tiles s1 (ch6)", -198.3, 36.5, 162)],
@@ -106,26 +107,41 @@ HAND_SET: dict[tuple[str, int], list[Ref]] = {
     ("MountainCar3D-v0", 2): [("MAWB s2 (ch7)", -306.0, 10.3, 1145), ("IBFDD s2 (ch7)", -350.9, 30.7, 806),
                               ("IBFDD B-spline s2 (ch6)", -410.1, 53.3, 866),
                               ("IBFDD tiles s2 (ch6)", -331.9, 28.4, 311)],
-    ("Pinball-v0", 2): [("MAWB s2 (ch7)", 9028.5, 352.7, 17310), ("IBFDD s2 (ch7)", 9517.4, 77.9, 1945),
-                        ("IBFDD B-spline s2 (ch6)", 9524.9, 45.4, 1877), ("IBFDD tiles s2 (ch6)", 9382.4, 107.4, 1090)],
+    ("Pinball-v0", 2): [],
     ("NLaneCar-v0", 0): [("MAWB s0 (car)", -46.5, 64.7, 814), ("IBFDD s0 (car)", -684.5, 42.9, 61)],
     ("NLaneCar-v0", 1): [("MAWB s1 (car)", -209.3, 48.7, 45939), ("IBFDD s1 (car)", -439.2, 41.0, 11748)],
     ("NLaneCar-v0", 2): [("MAWB s2 (car)", -206.5, 45.1, 588), ("IBFDD s2 (car)", -381.9, 45.6, 270)],
 }  # fmt: skip
-#: the fixed order-2 B-spline basis of the same scale, docs/RESULTS.md section "Chapter 5: AWR", tables "ch5: mean
-#: return over the last 5 episodes" and "ch5: number of basis functions" (B-spline fixed s1 / s2, same protocol).
+#: chapter 7 in the thesis mode (one basis per action, tuned tolerances; docs/RESULTS.md "Chapter 7", its first
+#: section: 30 runs on Mountain Car, the Room and Acrobot4D-v0, 10 on 3D Mountain Car and Pinball's published map)
+for (_domain, _scale), _refs in {
+    ("Acrobot4D-v0", 1): [("MAWB s1", -184.8, 15.6, 4981), ("IBFDD s1", -175.7, 19.9, 192)],
+    ("DiscontinuousRoom-v0", 1): [("MAWB s1", -439.6, 83.0, 195), ("IBFDD s1", -1000.0, 0.0, 43)],
+    ("MountainCar-v0", 1): [("MAWB s1", -165.3, 3.5, 78), ("IBFDD s1", -177.1, 4.0, 32)],
+    ("MountainCar3D-v0", 1): [("MAWB s1", -344.2, 25.7, 9276), ("IBFDD s1", -367.4, 35.6, 568)],
+    ("Pinball-v0", 1): [("MAWB s1", 8701.6, 167.5, 8112), ("IBFDD s1", 5153.3, 813.8, 262)],
+    ("Acrobot4D-v0", 2): [("MAWB s2", -131.7, 6.3, 3488), ("IBFDD s2", -118.6, 5.8, 522)],
+    ("DiscontinuousRoom-v0", 2): [("MAWB s2", -292.7, 67.3, 130), ("IBFDD s2", -856.8, 59.4, 67)],
+    ("MountainCar-v0", 2): [("MAWB s2", -153.1, 2.5, 71), ("IBFDD s2", -151.6, 1.9, 64)],
+    ("MountainCar3D-v0", 2): [("MAWB s2", -324.7, 21.9, 3479), ("IBFDD s2", -329.2, 19.8, 1325)],
+    ("Pinball-v0", 2): [("MAWB s2", 8776.4, 172.8, 6687), ("IBFDD s2", 8705.6, 208.4, 1459)],
+}.items():
+    HAND_SET[_domain, _scale] += [(f"{label} (ch7 thesis mode)", *rest) for label, *rest in _refs]
+#: the fixed order-2 B-spline basis of the same scale, docs/RESULTS.md section "Chapter 5: AWR", thesis mode (a fixed
+#: basis is the same in both modes), tables "ch5: mean return over the last 5 episodes" and "ch5: number of basis
+#: functions" (B-spline fixed s1 / s2, same protocol; 30 runs but on 3D Mountain Car, 10; Pinball on the published map).
 #: None on the car: a fixed basis there has 3^20 or more functions, and on Acrobot-v1 nothing was run.
 FIXED: dict[tuple[str, int], Ref] = {
-    ("Acrobot4D-v0", 1): ("B-spline fixed s1 (ch5)", -133.8, 12.1, 256),
-    ("DiscontinuousRoom-v0", 1): ("B-spline fixed s1 (ch5)", -873.6, 78.3, 16),
-    ("MountainCar-v0", 1): ("B-spline fixed s1 (ch5)", -160.7, 4.9, 16),
+    ("Acrobot4D-v0", 1): ("B-spline fixed s1 (ch5)", -119.6, 5.5, 256),
+    ("DiscontinuousRoom-v0", 1): ("B-spline fixed s1 (ch5)", -847.5, 44.4, 16),
+    ("MountainCar-v0", 1): ("B-spline fixed s1 (ch5)", -160.6, 3.4, 16),
     ("MountainCar3D-v0", 1): ("B-spline fixed s1 (ch5)", -292.7, 10.6, 256),
-    ("Pinball-v0", 1): ("B-spline fixed s1 (pinball)", 6274.5, 1517.9, 256),
-    ("Acrobot4D-v0", 2): ("B-spline fixed s2 (ch5)", -132.9, 16.2, 1296),
-    ("DiscontinuousRoom-v0", 2): ("B-spline fixed s2 (ch5)", -59.9, 9.0, 36),
-    ("MountainCar-v0", 2): ("B-spline fixed s2 (ch5)", -151.6, 4.5, 36),
+    ("Pinball-v0", 1): ("B-spline fixed s1 (ch5)", 6650.5, 623.5, 256),
+    ("Acrobot4D-v0", 2): ("B-spline fixed s2 (ch5)", -124.3, 6.9, 1296),
+    ("DiscontinuousRoom-v0", 2): ("B-spline fixed s2 (ch5)", -62.8, 6.5, 36),
+    ("MountainCar-v0", 2): ("B-spline fixed s2 (ch5)", -146.9, 2.7, 36),
     ("MountainCar3D-v0", 2): ("B-spline fixed s2 (ch5)", -279.8, 26.1, 1296),
-    ("Pinball-v0", 2): ("B-spline fixed s2 (ch5)", 9456.7, 114.5, 1296),
+    ("Pinball-v0", 2): ("B-spline fixed s2 (ch5)", 8803.7, 119.9, 1296),
 }
 #: the hand-set 100-dimensional car, docs/RESULTS.md section "Scaling with dimension" (split 2.0, conjunction 1.0,
 #: 10 runs): wall time (s) ± s.e., peak memory (MiB), functions, return of episode 20 ± s.e.

@@ -75,7 +75,7 @@ def test_hand_set_numbers_are_those_of_results_md(bench) -> None:
     refs = [(d, j, r) for (d, j), rs in bench.HAND_SET.items() for r in rs]
     refs += [(d, j, r) for (d, j), r in bench.FIXED.items()]
     for domain, _, (label, mean, se, _n) in refs:
-        config = re.sub(r" \((ch\d|car|pinball)\)$", "", label)
+        config = re.sub(r" \((ch\d|car|pinball)( thesis mode)?\)$", "", label)
         found = False
         for table in tables:
             if not table:
@@ -84,7 +84,7 @@ def test_hand_set_numbers_are_those_of_results_md(bench) -> None:
             column = 1 if domain == "NLaneCar-v0" else header.index(domain) if domain in header else None
             for row in table[2:]:
                 if column is not None and row[0] == config and len(row) > column:
-                    found |= row[column].startswith(f"{mean:.1f} ± {se:.1f} (10)")
+                    found |= re.match(rf"{mean:.1f} ± {se:.1f} \((10|30)\)$", row[column]) is not None
         assert found, (label, domain)
 
 
