@@ -58,6 +58,7 @@ def test_grids_cover_the_thesis_experiments() -> None:
     assert counts == {
         "ch3": 19 * 5, "ch5": 6 * 5, "ch6": 8 * 5, "ch7": 4 * 5, "ch7_tiles": 4 * 5, "car": 6,
         "ch7_modes": 2 * 4 * 5, "car_modes": 2 * 6, "scaling": 10, "tuning_free": 9 * 5,
+        "car_tuning_free": 6, "scaling_tuning_free": 10,
     }  # fmt: skip
     sweep = experiments.grid("scaling")
     assert [c.protocol.env_kwargs["n_lanes"] + 1 for c in sweep] == list(range(10, 101, 10))
@@ -469,3 +470,11 @@ def test_tuning_free_grid_sets_no_tolerance_and_no_mode() -> None:
     labels = {c.label for c in configs}
     assert all({a, b} <= labels for _, a, b in grids.COMPARISONS["tuning_free"])
     assert configs[0].protocol == grids.ADAPTIVE_PROTOCOL and configs[0].algorithm_kwargs == grids.SARSA_KWARGS
+    # the car and the scaling sweep likewise: the thesis-mode grids' entries, protocols and gamma, no keyword
+    for name, plain in (("car", "car_tuning_free"), ("scaling", "scaling_tuning_free")):
+        thesis, free = experiments.grid(name), experiments.grid(plain)
+        assert [c.id for c in thesis] == [c.id for c in free]
+        for t, f in zip(thesis, free, strict=True):
+            assert f.extractor_kwargs == dict(basis=t.extractor_kwargs["basis"], family="bspline", order=2,
+                                              scale=t.extractor_kwargs["scale"])  # fmt: skip
+            assert (f.protocol, f.algorithm_kwargs) == (t.protocol, t.algorithm_kwargs)

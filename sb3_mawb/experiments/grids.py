@@ -312,6 +312,29 @@ def _tuning_free() -> tuple[Entry, ...]:
     return fixed + adaptive
 
 
+def _scaling_entries() -> tuple[Entry, ...]:
+    """The scaling sweep (figures 7.15-7.16): MAWB from scale 0 on 9..99 lanes, 20 episodes capped at 1000 steps
+    (the registered cap), adapting throughout, with the tolerances tuned on the 19-lane car at scale 0 (the thesis
+    tuned at one width too)."""
+    return tuple(
+        Entry(
+            f"mawb_s0_{n + 1}d", f"MAWB s0 {n + 1}D", dict(basis="mawb", **_bspline(0), **THESIS_MODE), _SPLIT + _CONJ,
+            Protocol(episodes=20, adaptive_episodes=20, env_kwargs=dict(n_lanes=n), max_episode_steps=1000),
+            tuned=(("split_tolerance", "mawb_s0"), ("conjunction_tolerance", "mawb_s0")),
+        )
+        for n in SCALING_LANES
+    )  # fmt: skip
+
+
+def _plain(entries: Sequence[Entry]) -> tuple[Entry, ...]:
+    """``entries`` as the tuning-free defaults run them: no tolerance, no tuned value, no thesis mode (one shared
+    basis, the default budget)."""
+    return tuple(
+        replace(e, kwargs={k: v for k, v in e.kwargs.items() if k not in THESIS_MODE}, tolerances=(), tuned=())
+        for e in entries
+    )
+
+
 def _modes(entries: Sequence[Entry]) -> tuple[Entry, ...]:
     """Each entry with one growing basis per action (the thesis' form) and with one basis shared by all actions."""
     return tuple(
@@ -344,26 +367,25 @@ GRIDS: dict[str, Experiment] = {
         ),
         # the tuning-free defaults (no tolerance, the default budget, a shared basis) on the chapters' domains
         Experiment("tuning_free", DOMAINS, _tuning_free(), ADAPTIVE_PROTOCOL),
+        # the car and the scaling sweep with the tuning-free defaults
+        Experiment(
+            "car_tuning_free", ("NLaneCar-v0",), _plain(_car_entries((0, 1, 2))),
+            replace(ADAPTIVE_PROTOCOL, env_kwargs=dict(n_lanes=CAR_LANES)), dict(CAR_SARSA_KWARGS),
+        ),
+        Experiment(
+            "scaling_tuning_free", ("NLaneCar-v0",), _plain(_scaling_entries()),
+            Protocol(episodes=20, adaptive_episodes=20), dict(CAR_SARSA_KWARGS),
+        ),
         # the two forms of adaptive basis side by side (docs/RESULTS.md, "Per-action or shared")
         Experiment("ch7_modes", DOMAINS, _modes(_mawb_ibfdd((1, 2))), ADAPTIVE_PROTOCOL),
         Experiment(
             "car_modes", ("NLaneCar-v0",), _modes(_car_entries((0, 1, 2))),
             replace(ADAPTIVE_PROTOCOL, env_kwargs=dict(n_lanes=CAR_LANES)), dict(CAR_SARSA_KWARGS),
         ),
-        # MAWB (scale 0) on 9..99 lanes, 20 episodes capped at 1000 steps (the registered cap), adapting throughout,
-        # with the tolerances tuned on the 19-lane car at scale 0 (the thesis tuned at one width too)
+        # MAWB (scale 0) on 9..99 lanes (_scaling_entries)
         Experiment(
-            "scaling", ("NLaneCar-v0",),
-            tuple(
-                Entry(
-                    f"mawb_s0_{n + 1}d", f"MAWB s0 {n + 1}D", dict(basis="mawb", **_bspline(0), **THESIS_MODE),
-                    _SPLIT + _CONJ,
-                    Protocol(episodes=20, adaptive_episodes=20, env_kwargs=dict(n_lanes=n), max_episode_steps=1000),
-                    tuned=(("split_tolerance", "mawb_s0"), ("conjunction_tolerance", "mawb_s0")),
-                )
-                for n in SCALING_LANES
-            ),
-            Protocol(episodes=20, adaptive_episodes=20), dict(CAR_SARSA_KWARGS),
+            "scaling", ("NLaneCar-v0",), _scaling_entries(), Protocol(episodes=20, adaptive_episodes=20),
+            dict(CAR_SARSA_KWARGS),
         ),
     )
 }  # fmt: skip
@@ -466,6 +488,7 @@ COMPARISONS: dict[str, list[tuple[str, str, str]]] = {
     ],
     "ch7": [(f"MAWB vs. IBFDD (s{j})", f"MAWB s{j}", f"IBFDD s{j}") for j in (1, 2)],
     "car": [(f"MAWB vs. IBFDD (s{j})", f"MAWB s{j}", f"IBFDD s{j}") for j in (0, 1, 2)],
+    "car_tuning_free": [(f"MAWB vs. IBFDD (s{j})", f"MAWB s{j}", f"IBFDD s{j}") for j in (0, 1, 2)],
     "tuning_free": [
         ("AWR vs. fixed basis (s1)", "B-spline AWR s1", "B-spline fixed s1"),
         *[(f"IBFDD vs. IFDD (s{j})", f"IBFDD s{j}", f"IFDD s{j}") for j in (1, 2)],
