@@ -53,11 +53,11 @@ def tiny_results(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_grids_cover_the_thesis_experiments() -> None:
     """Table 3.4's 19 bases on the five domains; 6/24/20 adaptive configs; car at 3 scales x 2; 10 sweep dims; the
-    per-action/shared comparisons double ch7 and the car; the tuning-free grid has 9 bases."""
+    per-action/shared comparisons double ch7 and the car; the tuning-free grid has 16 bases."""
     counts = {e: len(experiments.grid(e)) for e in experiments.EXPERIMENTS}
     assert counts == {
         "ch3": 19 * 5, "ch5": 6 * 5, "ch6": 8 * 5, "ch7": 4 * 5, "ch7_tiles": 4 * 5, "car": 6,
-        "ch7_modes": 2 * 4 * 5, "car_modes": 2 * 6, "scaling": 10, "tuning_free": 9 * 5,
+        "ch7_modes": 2 * 4 * 5, "car_modes": 2 * 6, "scaling": 10, "tuning_free": 16 * 5,
         "car_tuning_free": 6, "scaling_tuning_free": 10,
     }  # fmt: skip
     sweep = experiments.grid("scaling")
@@ -460,8 +460,10 @@ def test_tuning_free_grid_sets_no_tolerance_and_no_mode() -> None:
     kwargs = {c.id: c.extractor_kwargs for c in configs}
     assert list(kwargs) == [
         "bspline_fixed_s1", "bspline_fixed_s2", "bspline_awr_s1", "ifdd_s1", "ibfdd_s1", "mawb_s1", "ifdd_s2",
-        "ibfdd_s2", "mawb_s2",
+        "ibfdd_s2", "mawb_s2", "tiles_awr_s1", "ifddplus_s1", "ibfdd_tiles_s1", "mawb_tiles_s1", "ifddplus_s2",
+        "ibfdd_tiles_s2", "mawb_tiles_s2",
     ]  # fmt: skip
+    assert kwargs["mawb_tiles_s2"] == dict(basis="mawb", family="tiles", n_tiles=6, scale=0)
     assert kwargs["mawb_s2"] == dict(basis="mawb", family="bspline", order=2, scale=2)
     assert kwargs["ifdd_s1"] == dict(basis="ifdd", family="tiles", n_tiles=4)
     for kw in kwargs.values():

@@ -293,9 +293,9 @@ def _mawb_families(scales: Sequence[int]) -> tuple[Entry, ...]:
 
 
 def _tuning_free() -> tuple[Entry, ...]:
-    """The tuning-free defaults beside the thesis mode: the adaptive bases of chapters 5-7 with no tolerance keyword
-    (``"auto"``), the default growth budget and one shared basis, as a user who sets no keyword gets them; the
-    B-spline fixed bases at scales 1 and 2 as references."""
+    """The tuning-free defaults beside the thesis mode: the adaptive bases of chapters 5-7 (B-splines and tiles) with
+    no tolerance keyword (``"auto"``), the default growth budget and one shared basis, as a user who sets no keyword
+    gets them; the B-spline fixed bases at scales 1 and 2 as references."""
     fixed = tuple(e for e in CH5_ENTRIES if e.id in ("bspline_fixed_s1", "bspline_fixed_s2"))
     adaptive = (
         Entry("bspline_awr_s1", "B-spline AWR s1", dict(basis="awr", **_bspline(1))),
@@ -309,7 +309,19 @@ def _tuning_free() -> tuple[Entry, ...]:
             )
         ),
     )
-    return fixed + adaptive
+    tiles = (
+        Entry("tiles_awr_s1", "tiles AWR s1", dict(basis="awr", **_adaptive_tiles(1))),
+        *(
+            entry
+            for j in (1, 2)
+            for entry in (
+                Entry(f"ifddplus_s{j}", f"IFDD+ s{j}", dict(basis="ifdd+", **_tiles(j))),
+                Entry(f"ibfdd_tiles_s{j}", f"IBFDD tiles s{j}", dict(basis="ibfdd", **_adaptive_tiles(j))),
+                Entry(f"mawb_tiles_s{j}", f"MAWB tiles s{j}", dict(basis="mawb", **_adaptive_tiles(j))),
+            )
+        ),
+    )
+    return fixed + adaptive + tiles
 
 
 def _scaling_entries() -> tuple[Entry, ...]:
@@ -494,5 +506,9 @@ COMPARISONS: dict[str, list[tuple[str, str, str]]] = {
         *[(f"IBFDD vs. IFDD (s{j})", f"IBFDD s{j}", f"IFDD s{j}") for j in (1, 2)],
         *[(f"MAWB vs. IBFDD (s{j})", f"MAWB s{j}", f"IBFDD s{j}") for j in (1, 2)],
         *[(f"MAWB vs. fixed basis (s{j})", f"MAWB s{j}", f"B-spline fixed s{j}") for j in (1, 2)],
+        *[(f"IBFDD vs. IFDD+ (s{j})", f"IBFDD s{j}", f"IFDD+ s{j}") for j in (1, 2)],
+        ("B-splines vs. tile coding (AWR)", "B-spline AWR s1", "tiles AWR s1"),
+        *[(f"B-splines vs. tile coding (IBFDD s{j})", f"IBFDD s{j}", f"IBFDD tiles s{j}") for j in (1, 2)],
+        *[(f"B-splines vs. tile coding (MAWB s{j})", f"MAWB s{j}", f"MAWB tiles s{j}") for j in (1, 2)],
     ],
 }
