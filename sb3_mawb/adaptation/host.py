@@ -100,10 +100,11 @@ class RuleBasis(GrowingBasis):
                 s, query.arrays, idx, val, own, n, action, delta, ibfdd.step_scalars(delta, n), ib_arrays,
                 ib_constants, aw_arrays, aw_constants,
             )  # fmt: skip
-            # the usual step grows nothing: a numeric split tolerance is checked here first (decide checks it again);
-            # IBFDD's decide also counts the step for its rotation
+            # the usual step grows nothing: a numeric tolerance is checked here first (decide checks it again); with
+            # "auto" IBFDD's decide runs every step, as it also advances the candidates' rotation
+            conjoin = ibfdd.auto or (c >= 0 and c_score >= ibfdd.conjunction_tolerance)
             split = t >= 0 and (awr.auto or t_score >= awr.split_tolerance)
-            growth = ibfdd.decide(c, c_score, walked)
+            growth = ibfdd.decide(c, c_score, walked) if conjoin else None
             change = awr.decide(t, t_score, total, count) if split else None
         else:  # one rule, or MAWB near its cap: IBFDD's conjunction may stop AWR's measures, so each rule in turn
             growth = change = None

@@ -297,31 +297,36 @@ def _tuning_free() -> tuple[Entry, ...]:
     no tolerance keyword (``"auto"``), the default growth budget and one shared basis, as a user who sets no keyword
     gets them; the B-spline fixed bases at scales 1 and 2 as references."""
     fixed = tuple(e for e in CH5_ENTRIES if e.id in ("bspline_fixed_s1", "bspline_fixed_s2"))
-    adaptive = (
-        Entry("bspline_awr_s1", "B-spline AWR s1", dict(basis="awr", **_bspline(1))),
-        *(
-            entry
+
+    def at_scales(rows: Sequence[tuple[str, str, str, Any]]) -> tuple[Entry, ...]:
+        """``(id, label, basis, family keywords of j)`` rows at scales 1 and 2."""
+        return tuple(
+            Entry(f"{id_}_s{j}", f"{label} s{j}", dict(basis=basis, **family(j)))
             for j in (1, 2)
-            for entry in (
-                Entry(f"ifdd_s{j}", f"IFDD s{j}", dict(basis="ifdd", **_tiles(j))),
-                Entry(f"ibfdd_s{j}", f"IBFDD s{j}", dict(basis="ibfdd", **_bspline(j))),
-                Entry(f"mawb_s{j}", f"MAWB s{j}", dict(basis="mawb", **_bspline(j))),
-            )
+            for id_, label, basis, family in rows
+        )
+
+    bsplines = (
+        Entry("bspline_awr_s1", "B-spline AWR s1", dict(basis="awr", **_bspline(1))),
+        *at_scales(
+            [
+                ("ifdd", "IFDD", "ifdd", _tiles),
+                ("ibfdd", "IBFDD", "ibfdd", _bspline),
+                ("mawb", "MAWB", "mawb", _bspline),
+            ]
         ),
     )
     tiles = (
         Entry("tiles_awr_s1", "tiles AWR s1", dict(basis="awr", **_adaptive_tiles(1))),
-        *(
-            entry
-            for j in (1, 2)
-            for entry in (
-                Entry(f"ifddplus_s{j}", f"IFDD+ s{j}", dict(basis="ifdd+", **_tiles(j))),
-                Entry(f"ibfdd_tiles_s{j}", f"IBFDD tiles s{j}", dict(basis="ibfdd", **_adaptive_tiles(j))),
-                Entry(f"mawb_tiles_s{j}", f"MAWB tiles s{j}", dict(basis="mawb", **_adaptive_tiles(j))),
-            )
+        *at_scales(
+            [
+                ("ifddplus", "IFDD+", "ifdd+", _tiles),
+                ("ibfdd_tiles", "IBFDD tiles", "ibfdd", _adaptive_tiles),
+                ("mawb_tiles", "MAWB tiles", "mawb", _adaptive_tiles),
+            ]
         ),
     )
-    return fixed + adaptive + tiles
+    return fixed + bsplines + tiles
 
 
 def _scaling_entries() -> tuple[Entry, ...]:
