@@ -256,6 +256,61 @@ def test_tuning_free_mawb_starts_from_the_tensor_product_where_it_fits_the_budge
     )
 
 
+def test_tuning_free_ibfdd_starts_at_the_finest_scale_whose_pair_product_fits_the_budget() -> None:
+    """Order-2 B-splines have ``2^j + 2`` atoms per dimension at scale j (4, 6, 10, 18, 34 for j = 1..5). With the
+    budget of 96 functions per dimension, a pair's product ``n^2`` fits at scale 3 in 2-D (100 <= 192 < 324) and 3-D
+    (100 <= 288), at scale 4 in 4-D (324 <= 384 < 1,156) and 6-D (324 <= 576); on 2 dimensions the whole tensor
+    product (100) fits, so IBFDD starts from it with nothing to conjoin; on 40 dimensions scale 4 would hold
+    780 x 324 = 252,720 candidates, above the 250,000 allowed, so it stays at scale 3 (78,000). A scale, tiles or a
+    start given, or the thesis' tolerance, keep the atoms at the scale asked for."""
+    from sb3_mawb.adaptation.factory import ibfdd_start_scale
+
+    room = make_adaptive_basis(2, "ibfdd", n_actions=4)
+    assert (room.scale, room.n_basis, room.n_candidates, room.ibfdd, room.max_basis_size) == (3, 100, 0, None, 192)
+    pendulum = make_adaptive_basis(3, "ibfdd", n_actions=3)
+    assert (pendulum.scale, pendulum.n_basis, pendulum.n_candidates) == (3, 3 * 10, 3 * 10**2)
+    cartpole = make_adaptive_basis(4, "ibfdd", n_actions=2)
+    assert (cartpole.scale, cartpole.n_basis, cartpole.n_candidates) == (4, 4 * 18, 6 * 18**2)
+    acrobot = make_adaptive_basis(6, "ibfdd", n_actions=3)
+    assert (acrobot.scale, acrobot.n_basis, acrobot.n_candidates) == (4, 6 * 18, 15 * 18**2)
+    assert make_adaptive_basis(40, "ibfdd", n_actions=3).scale == 3
+    per_action = make_adaptive_basis(2, "ibfdd", n_actions=4, per_action=True)  # 4 x 100 <= 4 x 192
+    assert (per_action.scale, per_action.n_basis) == (3, 400)
+    small = make_adaptive_basis(2, "ibfdd", n_actions=4, max_basis_size=40)  # 6^2 <= 40 < 10^2: scale 2
+    assert (small.scale, small.n_basis, small.n_candidates) == (2, 36, 0)
+    for given in (dict(scale=1), dict(initial_basis="atoms"), dict(conjunction_tolerance=0.1)):
+        basis = make_adaptive_basis(2, "ibfdd", n_actions=4, **given)
+        assert (basis.scale, basis.n_basis, basis.n_candidates) == (1, 8, 16)
+    tiles = make_adaptive_basis(2, "ibfdd", n_actions=4, family="tiles", n_tiles=4)
+    assert (tiles.scale, tiles.n_basis, tiles.n_candidates) == (0, 8, 16)
+    assert make_adaptive_basis(2, "ibfdd", n_actions=4, max_basis_size=None).scale == 1  # no budget: no rule
+    bspline = get_family("bspline", 2)
+    assert ibfdd_start_scale(2, bspline, 1, 1, 1, 100, 7, 10**6, 10**6) == 3  # 10^2 = 100 fits exactly
+    assert ibfdd_start_scale(2, bspline, 1, 1, 1, 99, 7, 10**6, 10**6) == 2
+    assert ibfdd_start_scale(2, bspline, 1, 1, 1, 10**6, 2, 10**6, 10**6) == 2  # max_scale caps it
+    assert ibfdd_start_scale(2, bspline, 1, 1, 1, 15, 7, 10**6, 10**6) == 1  # 6^2 > 15: the default stays
+
+
+@pytest.mark.slow
+def test_tuning_free_ibfdd_reaches_the_goal_of_the_discontinuous_room() -> None:
+    """The Room's gap (0.8 of 10) is narrower than a scale-1 cell (2.5): from the scale-1 atoms every episode of
+    the first 5,000 steps ends at the 1,000-step cap; from the budget's scale-3 start the last 10 episodes by then
+    average about -64 (seed 0)."""
+    import gymnasium as gym
+
+    import sb3_mawb.envs  # noqa: F401  (registers the Room)
+    from sb3_mawb import AdaptiveLinearSarsa
+
+    returns = {}
+    for name, fe in (("default", dict(basis="ibfdd")), ("scale 1", dict(basis="ibfdd", scale=1))):
+        env = gym.wrappers.RecordEpisodeStatistics(gym.make("DiscontinuousRoom-v0"))
+        model = AdaptiveLinearSarsa("WaveletPolicy", env, seed=0, policy_kwargs=dict(features_extractor_kwargs=fe))
+        model.learn(5_000)
+        returns[name] = np.mean(list(env.return_queue)[-10:])
+    assert returns["scale 1"] == -1000.0
+    assert returns["default"] > -200.0
+
+
 def test_tuning_free_mawb_on_a_small_state_space_is_awr() -> None:
     """Where the tensor product fits, default MAWB and default AWR are the same learner: equal weights after 3,000
     CartPole-v1 steps."""

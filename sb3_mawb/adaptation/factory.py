@@ -96,8 +96,10 @@ def make_adaptive_basis(
         cap; None: never a cap), ``max_scale`` (default 7), ``initial_basis`` (``"tensor"``, the full tensor
         product, for AWR, which refines the fixed basis of section 5.4;
         ``"atoms"``, the D one-dimensional sets, for IBFDD and MAWB; tuning-free MAWB starts from the tensor product,
-        without conjunctions, where it fits in the growth budget, :func:`tensor_start_fits`), ``normalise_values``
-        (default False: the learner sees ``f(2^j s - k)``, the measures the normal functions; see
+        without conjunctions, where it fits in the growth budget, :func:`tensor_start_fits`; tuning-free IBFDD with
+        no ``scale``, ``n_tiles`` or ``initial_basis`` given starts at the scale of :func:`ibfdd_start_scale`, from
+        the tensor product where it fits there, which is then the fixed basis: nothing is left to conjoin),
+        ``normalise_values`` (default False: the learner sees ``f(2^j s - k)``, the measures the normal functions; see
         :class:`~sb3_mawb.bases.growing.GrowingBasis`), ``n_tiles`` (tiles per dimension for
         ``family="tiles"``; ``scale`` then defaults to 0, and ``scale=j`` starts from ``n_tiles * 2^j``); for
         IFDD ``n_tiles`` (default 6) and ``ifdd_threshold`` (default ``"auto"``); for every rule ``max_weights``
@@ -167,9 +169,18 @@ def make_adaptive_basis(
         n_dims, basis, family, base_resolution, scale, split, conj, owners, n_actions, max_weights, kwargs
     )
     initial = kwargs.get("initial_basis", "tensor" if basis == "awr" else "atoms")
+    base = family.base_resolution if base_resolution is None else base_resolution
     if basis == "mawb" and "initial_basis" not in kwargs and split == AUTO and conj == AUTO:
-        base = family.base_resolution if base_resolution is None else base_resolution
         if tensor_start_fits(n_dims, translation_count(family, base * 2 ** int(scale)), owners, max_basis_size):
+            initial, conj = "tensor", None
+    unstated = not {"scale", "n_tiles", "initial_basis"} & set(kwargs)  # the user left the start to us
+    if basis == "ibfdd" and conj == AUTO and max_basis_size is not None and unstated:
+        scale = ibfdd_start_scale(
+            n_dims, family, base, int(scale), owners, max_basis_size, int(kwargs.get("max_scale", 7)),
+            int(kwargs.get("max_candidates", DEFAULT_MAX_CANDIDATES)),
+            int(kwargs.get("max_initial_functions", DEFAULT_MAX_INITIAL_FUNCTIONS)),
+        )  # fmt: skip
+        if tensor_start_fits(n_dims, translation_count(family, base * 2**scale), owners, max_basis_size):
             initial, conj = "tensor", None
     return RuleBasis(
         n_dims, family, scale, split, conj, n_actions, per_action, kwargs.get("relevance", "both"),
@@ -197,6 +208,44 @@ def tensor_start_fits(n_dims: int, per_dim: int, owners: int, max_basis_size: in
     :param max_basis_size: the growth budget (None: no budget, the atoms start).
     """
     return max_basis_size is not None and owners * per_dim**n_dims <= max_basis_size
+
+
+def ibfdd_start_scale(
+    n_dims: int, family: Family, base: int, scale: int, owners: int, max_basis_size: int, max_scale: int,
+    max_candidates: int, max_initial_functions: int,
+) -> int:  # fmt: skip
+    """The initial scale of tuning-free IBFDD: the finest, from ``scale`` to ``max_scale``, at which the complete
+    product of the atoms of two dimensions (``n^2`` functions for ``n`` atoms per dimension; ``n`` on a 1-D task),
+    once per owner, fits in the growth budget ``max_basis_size``, and the initial atoms and candidates stay within
+    ``max_initial_functions`` and ``max_candidates``; ``scale`` itself when even it does not fit.
+
+    IBFDD never splits (chapter 6): the resolution of its initial atoms is the finest its basis ever has, and a
+    conjunction of two of them has that resolution in both of its dimensions. At the budget's finest scale any pair
+    of dimensions can be conjoined to its full tensor product. From the scale-1 atoms (4 per dimension) the
+    Discontinuous Room's 4 x 4 products cannot isolate the gap in the wall: IBFDD from them ended every episode at
+    the 1,000-step cap, and so did the fixed scale-1 B-spline basis from 25,000 steps on (3 seeds, 50,000 steps); at
+    this rule's scale 3 (10 per dimension) the fixed tensor basis reached -44.4 and IBFDD from the atoms -52.1 at
+    50,000 steps (docs/benchmarks/defaults.md). With the default budget (96 functions per dimension and owner)
+    this is scale 3 on 2 and 3 dimensions and scale 4 on 4 to 6.
+
+    :param n_dims: the state dimension ``D``.
+    :param family: the one-dimensional family.
+    :param base: its resolution at scale 0 (``n_tiles`` for tiles).
+    :param scale: the default initial scale, the coarsest returned.
+    :param owners: the growing bases (the actions, or 1 when shared).
+    :param max_basis_size: the growth budget over every owner.
+    :param max_scale: the finest scale allowed.
+    :param max_candidates: the most initial conjunction candidates (:func:`check_candidates`).
+    :param max_initial_functions: the most initial functions (:func:`check_initial`).
+    """
+    pairs = n_dims * (n_dims - 1) // 2
+    while scale < max_scale:
+        n = translation_count(family, base * 2 ** (scale + 1))
+        fits = owners * n ** min(n_dims, 2) <= max_basis_size
+        if not fits or owners * pairs * n**2 > max_candidates or owners * n_dims * n > max_initial_functions:
+            break
+        scale += 1
+    return scale
 
 
 def _check_rule_keywords(
