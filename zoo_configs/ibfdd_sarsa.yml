@@ -1,4 +1,5 @@
-# AdaptiveLinearSarsa with IBFDD on order-2 B-splines from scale 1 (chapter 6), 20 adaptive episodes.
+# AdaptiveLinearSarsa with IBFDD on order-2 B-splines (chapter 6): the thesis' domains from scale 1, 20 adaptive
+# episodes; the other tasks from the tuning-free start (the finest scale whose pair product fits the growth budget).
 # Sarsa(lambda) settings of section 3.5.1: lambda 0.9, epsilon 0.05, gamma 1, alpha bounds from alpha0 = 1.
 # Tolerances are starting values (the thesis tunes them per domain; see sb3_mawb/experiments/grids.py).
 # default (every other task, the rl-zoo3 fallback): the package's defaults (epsilon from 1 to 0.05 over 5,000
@@ -7,7 +8,7 @@
 default:
   policy: WaveletPolicy
   n_timesteps: !!float 1e5
-  policy_kwargs: "dict(features_extractor_kwargs=dict(basis='ibfdd', family='bspline', order=2, scale=1))"
+  policy_kwargs: "dict(features_extractor_kwargs=dict(basis='ibfdd', family='bspline', order=2))"
   callback:
     - sb3_mawb.callbacks.AdaptationSchedule
 
