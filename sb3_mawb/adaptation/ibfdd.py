@@ -52,6 +52,11 @@ class IBFDD:
     every step they are active (:func:`~sb3_mawb.adaptation.auto.watch`, valid for the same reason): a candidate
     whose evidence rises is not left waiting ``stride`` steps for each sample.
 
+    IBFDD never splits, so its initial atoms set the finest resolution its basis has: tuning-free (no scale given)
+    the factory starts it at the finest scale whose product of two dimensions fits the growth budget, and from the
+    tensor product where that fits too, with nothing left to conjoin
+    (:func:`~sb3_mawb.adaptation.factory.ibfdd_start_scale`).
+
     :param basis: the basis it grows.
     :param conjunction_tolerance: ``tau_c``, or ``"auto"``.
     :param relevance: the relevance variant (eqs. 4.1, 4.3, 4.4).
