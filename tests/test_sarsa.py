@@ -50,7 +50,7 @@ def step(
         weights, shrink, traces.ids, traces.actions, traces.values, traces.pos, traces.count, idx0, val0, own0,
         len(idx0), a0, reward, idx1, val1, len(idx1), a1, bootstrap, end_episode, params["gamma"], params["lam"],
         params["threshold"], params["replacing"], params["alpha_bounds"], float(alpha[0]), False, *NO_AUTO, 0.0, 1e4,
-        1.0,
+        1.0, bool(np.all(shrink == 1.0)),
     )  # fmt: skip
     assert ok
     return delta
@@ -279,7 +279,7 @@ def test_a_diverging_update_writes_nothing() -> None:
         _, _, ok = sarsa_step(
             weights, np.ones(1), traces.ids, traces.actions, traces.values, traces.pos, traces.count,
             np.array([0]), np.array([1.0]), np.array([-1]), 1, 0, reward, np.array([0]), np.array([1.0]), 0, 0,
-            False, True, 0.9, 0.5, 0.0, False, False, 1e10, False, *NO_AUTO, 0.0, 1e4, 1.0,
+            False, True, 0.9, 0.5, 0.0, False, False, 1e10, False, *NO_AUTO, 0.0, 1e4, 1.0, True,
         )  # fmt: skip
         assert not ok
         np.testing.assert_array_equal(weights, before)

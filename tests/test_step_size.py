@@ -66,6 +66,7 @@ def _run_td(
             w, SHRINK, traces.ids, traces.actions, traces.values, traces.pos, traces.count, idx0, val0,
             -np.ones(n0, dtype=np.int64), n0, a, float(s1 == N_STATES - 1), idx1, val1, n1, a1, not terminal,
             terminal, 1.0, 0.9, 0.0, False, False, 1.0, True, log_alpha, h, eta, xhat, theta, DEFAULT_TAU, WALK_START,
+            bool(np.all(SHRINK == 1.0)),
         )  # fmt: skip
         assert ok
         s, a = (3, int(rng.integers(N_ACTIONS))) if terminal else (s1, a1)

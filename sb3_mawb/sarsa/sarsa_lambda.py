@@ -25,6 +25,7 @@ from sb3_mawb.sarsa.kernels import (
     TD_ABS_SUM,
     TD_COUNT,
     THRESHOLD,
+    UNIT_SHRINK,
     clear_traces,
     drop_traces_of,
     first_action,
@@ -159,6 +160,7 @@ class SarsaLambda:
         base = 4 * n_envs
         self.params, self.weights, self.log_alpha, self.h, self.eta, self.xhat = views[base : base + 6]
         self._shrink, self._low, self._inv_range, self._q = views[base + 6 : base + P_VALUES]
+        self.params[UNIT_SHRINK] = float(np.all(shrink == 1.0))
         self.trace_sets = [
             TraceStore(0, self.n_actions, (*views[4 * k : 4 * k + 4], views[base + P_VALUES + k]))
             for k in range(n_envs)
