@@ -30,16 +30,18 @@ def clear_traces(tr_ids, tr_actions, pos, count):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def remove_entry(tr_ids, tr_actions, tr_values, pos, count, p):  # pragma: no cover - compiled
-    """Remove trace entry ``p``, moving the last entry into its place so the list stays compact."""
-    last = count[0] - 1
+def remove_entry(tr_ids, tr_actions, tr_values, pos, n, p):  # pragma: no cover - compiled
+    """Remove trace entry ``p`` of the ``n`` entries, moving the last entry into its place so the list stays
+    compact; return the new number of entries (the caller keeps it: a count in the arena would be read again after
+    every write to the traces, which share its arena)."""
+    last = n - 1
     pos[tr_ids[p], tr_actions[p]] = -1
     if p != last:
         tr_ids[p] = tr_ids[last]
         tr_actions[p] = tr_actions[last]
         tr_values[p] = tr_values[last]
         pos[tr_ids[p], tr_actions[p]] = p
-    count[0] = last
+    return last
 
 
 @njit(cache=True)
@@ -47,7 +49,7 @@ def drop_traces_of(tr_ids, tr_actions, tr_values, pos, count, function_id):  # p
     """Remove the entries of ``function_id`` (every action)."""
     for a in range(pos.shape[1]):
         if pos[function_id, a] >= 0:
-            remove_entry(tr_ids, tr_actions, tr_values, pos, count, pos[function_id, a])
+            count[0] = remove_entry(tr_ids, tr_actions, tr_values, pos, count[0], pos[function_id, a])
 
 
 @njit(cache=True)
@@ -193,19 +195,22 @@ def sarsa_step(
             tr_values[p] *= decay
     elif unit_shrink:
         for p in range(m):
-            weights[tr_ids[p], tr_actions[p]] += step * tr_values[p]
-            tr_values[p] *= decay
+            e = tr_values[p]  # read once: the weights share the arena, so a read after their write would be redone
+            weights[tr_ids[p], tr_actions[p]] += step * e
+            tr_values[p] = e * decay
     else:
         for p in range(m):
             i = tr_ids[p]
-            weights[i, tr_actions[p]] += step / shrink[i] * tr_values[p]
-            tr_values[p] *= decay
+            e = tr_values[p]
+            weights[i, tr_actions[p]] += step / shrink[i] * e
+            tr_values[p] = e * decay
     p = 0
-    while p < count[0]:
+    while p < m:
         if abs(tr_values[p]) < threshold:
-            remove_entry(tr_ids, tr_actions, tr_values, pos, count, p)
+            m = remove_entry(tr_ids, tr_actions, tr_values, pos, m, p)
         else:
             p += 1
+    count[0] = m
     if end_episode:
         clear_traces(tr_ids, tr_actions, pos, count)
     return delta, alpha, True
