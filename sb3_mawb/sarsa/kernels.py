@@ -131,8 +131,8 @@ def sarsa_step(
     every number as it was (``x / 1.0 == x``) and spares the trace sweep a random read and a division per entry.
     The sweep updates every entry first and then drops those below ``threshold`` in a second pass that visits them
     in the same order as one fused pass would (a moved-in last entry is checked at the place it moved to), so the
-    entries stay in the same order too; the two plain loops cost about a fifth less than one loop that branches
-    (9,600 live traces on Acrobot-v1).
+    entries stay in the same order too: with 9,600 live traces (Acrobot-v1, B-spline o2 s2) the two plain loops
+    took a replayed step from 143 to 114-122 us (docs/benchmarks/throughput.md).
     """
     q_sa = 0.0
     for j in range(n0):
