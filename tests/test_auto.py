@@ -391,7 +391,8 @@ def test_default_growth_is_the_same_at_any_reward_scale(per_action: bool) -> Non
 
 
 def test_default_budget_caps_growth_with_one_warning() -> None:
-    """The default cap is 96 functions per dimension for each action's basis: 96 x 6 x 3 on Acrobot-v1."""
+    """The default cap of a basis with conjunctions (MAWB per action on Acrobot-v1 starts from the atoms) is 96
+    functions per dimension for each action's basis: 96 x 6 x 3."""
     model = AdaptiveLinearSarsa(
         "WaveletPolicy",
         "Acrobot-v1",

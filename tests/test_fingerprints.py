@@ -68,7 +68,8 @@ CASES: dict[str, tuple[str, str, int, int, dict[str, Any], dict[str, Any]]] = {
     "default_ibfdd": ("default", "Acrobot-v1", 1, 1500, {}, dict(basis="ibfdd")),
     "default_mawb": ("default", "MountainCar-v0", 1, 3000, {}, dict(basis="mawb")),
     "default_mawb_per_action_2envs": ("default", "Acrobot-v1", 2, 1500, {}, dict(basis="mawb", per_action=True)),
-    "default_mawb_atoms": ("default", "Acrobot-v1", 1, 1500, {}, dict(basis="mawb")),  # shared, from the atoms
+    "default_mawb_atoms": ("default", "Acrobot-v1", 1, 1500, {}, dict(basis="mawb", initial_basis="atoms")),
+    "default_mawb_tensor": ("default", "Acrobot-v1", 1, 1500, {}, dict(basis="mawb")),  # shared, 4^6 to split
     "default_ifdd": ("default", "MountainCar-v0", 1, 3000, {}, dict(basis="ifdd")),
 }
 # fmt: on

@@ -232,28 +232,50 @@ def test_noise_under_both_actions_is_not_accepted() -> None:
     assert [_opposite_actions_run(seed, 0.0, 20_000)[0] for seed in range(2)] == [-1, -1]
 
 
-def test_tuning_free_mawb_starts_from_the_tensor_product_where_it_fits_the_budget() -> None:
-    """CartPole's 4 dimensions at scale 1: 4^4 = 256 tensor functions fit the budget of 96 x 4 = 384, so default
-    MAWB starts there and grows by splits only (its conjunctions would lie in the tensor product's span); Acrobot's
-    6 dimensions (4,096 > 576) and the 10-lane car at scale 0 (3^10 > 960) start from the atoms with candidates;
-    ``initial_basis`` given or the thesis' tolerances keep the atoms."""
-    from sb3_mawb.adaptation.factory import tensor_start_fits
+def test_tuning_free_mawb_starts_from_the_tensor_product_where_it_fits() -> None:
+    """At scale 1 (4 order-2 B-splines per dimension, 3 active at a state) the tensor product fits where it has at
+    most 100,000 functions and a state activates at most 1,000: CartPole's 4^4 = 256 (3^4 = 81 active), MountainCar's
+    4^2 and Acrobot's 4^6 = 4,096 (729 active) start there and grow by splits only, up to the same 100,000; Acrobot
+    per action (3 x 729 = 2,187 active) and the 10-lane car at scale 0 (3^10 = 59,049, every function active) start
+    from the atoms with candidates under the conjunction rule's 96 D budget; ``initial_basis`` given or the thesis'
+    tolerances keep the atoms."""
+    from sb3_mawb.adaptation.factory import MAX_TENSOR_START_ACTIVE, active_per_dimension, tensor_start_fits
 
     cartpole = make_adaptive_basis(4, "mawb", n_actions=2)
-    assert (cartpole.n_basis, cartpole.n_candidates, cartpole.ibfdd, cartpole.max_basis_size) == (256, 0, None, 384)
-    assert make_adaptive_basis(2, "mawb", n_actions=3).n_basis == 16  # MountainCar: 4^2 <= 192
+    assert (cartpole.n_basis, cartpole.n_candidates, cartpole.ibfdd, cartpole.max_basis_size) == (256, 0, None, 100_000)
+    assert make_adaptive_basis(2, "mawb", n_actions=3).n_basis == 16  # MountainCar: 4^2
     acrobot = make_adaptive_basis(6, "mawb", n_actions=3)
-    assert (acrobot.n_basis, acrobot.n_candidates) == (24, 15 * 16)
+    assert (acrobot.n_basis, acrobot.n_candidates, acrobot.max_basis_size) == (4096, 0, 100_000)
+    per_action = make_adaptive_basis(6, "mawb", n_actions=3, per_action=True)
+    assert (per_action.n_basis, per_action.n_candidates, per_action.max_basis_size) == (3 * 24, 3 * 15 * 16, 1728)
     car = make_adaptive_basis(10, "mawb", n_actions=3, scale=0)
-    assert (car.n_basis, car.n_candidates) == (30, 45 * 9)
+    assert (car.n_basis, car.n_candidates, car.max_basis_size) == (30, 45 * 9, 960)
     assert make_adaptive_basis(4, "mawb", n_actions=2, initial_basis="atoms").n_basis == 16
     thesis = make_adaptive_basis(
         4, "mawb", n_actions=2, per_action=True, split_tolerance=0.5, conjunction_tolerance=0.1
     )
     assert (thesis.n_basis, thesis.n_candidates) == (2 * 16, 2 * 6 * 16)
-    assert (
-        tensor_start_fits(4, 4, 1, 256) and not tensor_start_fits(4, 4, 1, 255) and not tensor_start_fits(1, 3, 1, None)
-    )
+    assert [active_per_dimension(get_family(*f)) for f in (("bspline", 2), ("bspline", 0), ("haar",), ("db2",))] == [
+        3, 1, 1, 3,
+    ]  # fmt: skip
+    assert MAX_TENSOR_START_ACTIVE == 1000
+    assert tensor_start_fits(6, 4, 3, 1, 100_000) and not tensor_start_fits(6, 4, 3, 1, 4095)  # 4,096 functions
+    assert not tensor_start_fits(6, 4, 3, 2, 100_000)  # 2 x 729 = 1,458 active
+    assert not tensor_start_fits(7, 4, 3, 1, 100_000)  # 3^7 = 2,187 active
+    assert tensor_start_fits(9, 2, 3, 1, 100_000)  # 2^9 = 512 functions, all active
+    assert not tensor_start_fits(9, 4, 1, 1, 100_000) and tensor_start_fits(9, 4, 1, 1, 262_144)  # Haar: 4^9 functions
+
+
+def test_tuning_free_split_budget_is_the_start_bound() -> None:
+    """A tuning-free basis that only splits (AWR, MAWB from the tensor product) may grow to ``max_initial_functions``
+    (100,000 by default, or the value given); one with conjunctions keeps 96 D functions per basis; a number given
+    or the thesis' tolerances are as before."""
+    assert make_adaptive_basis(6, "awr", n_actions=3).max_basis_size == 100_000
+    assert make_adaptive_basis(2, "mawb", n_actions=3, max_initial_functions=500).max_basis_size == 500
+    assert make_adaptive_basis(2, "awr", n_actions=3, max_basis_size=300).max_basis_size == 300
+    assert make_adaptive_basis(6, "ibfdd", n_actions=3).max_basis_size == 96 * 6
+    assert make_adaptive_basis(6, "mawb", n_actions=3, initial_basis="atoms").max_basis_size == 96 * 6
+    assert make_adaptive_basis(6, "awr", n_actions=3, split_tolerance=0.5).max_basis_size is None
 
 
 def test_tuning_free_mawb_on_a_small_state_space_is_awr() -> None:

@@ -19,7 +19,9 @@ DEFAULT_CONFIDENCE = 1e-3
 MIN_SAMPLES = 30.0
 #: the EWMA weight of the running mean TD error that centres the samples (:func:`track_error_mean`)
 ERROR_MEAN_DECAY = 0.99
-#: functions per action and per state dimension in the default growth budget (:func:`default_budget`)
+#: functions per action and per state dimension in the default growth budget of the rules that add conjunctions
+#: (:func:`default_budget`); a basis that only splits grows to ``max_initial_functions`` instead
+#: (:func:`sb3_mawb.adaptation.factory.make_adaptive_basis`)
 BUDGET_PER_DIMENSION = 96
 #: :class:`RelativeErrorRule`: the best active function is split when its score ``O - |rho|`` is at least this
 #: multiple of the running mean score of the active functions. Homogeneous noise reaches at most 1.84 x in
@@ -282,8 +284,10 @@ def watch(watched: np.ndarray, ranks: np.ndarray, row: int, rank: float) -> None
 
 
 def default_budget(n_dims: int, n_actions: int) -> int:
-    """The default growth cap, counted over actions: ``BUDGET_PER_DIMENSION * n_dims * n_actions`` functions
-    (96 d A: 576 on MountainCar-v0, 1,728 on Acrobot-v1, 5,760 on the 19-lane car, 28,800 on the 99-lane car).
+    """The default growth cap of IBFDD, IFDD and MAWB from the atoms (the rules that add conjunctions, whose
+    candidates grow with the functions), counted over actions: ``BUDGET_PER_DIMENSION * n_dims * n_actions``
+    functions (96 d A: 576 on MountainCar-v0, 1,728 on Acrobot-v1, 5,760 on the 19-lane car, 28,800 on the 99-lane
+    car).
 
     :param n_dims: the state dimension ``d`` (>= 1).
     :param n_actions: the number of actions ``A`` (>= 1).

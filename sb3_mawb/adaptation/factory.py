@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from sb3_mawb.adaptation.auto import default_budget
@@ -53,8 +54,14 @@ _WAVELET_ONLY = {"order", "variant", "tail_energy"}
 DEFAULT_MAX_CANDIDATES = 250_000
 #: the most functions an adaptive basis may start with unless ``max_initial_functions`` raises it (over every
 #: action's basis): each is stored one at a time with its atom and its statistics (about 15 us and 1 kB a function),
-#: so this many build in about a second, far fewer than ``max_weights`` allows a fixed basis
+#: so this many build in about a second, far fewer than ``max_weights`` allows a fixed basis; about 100 MB, it is also
+#: the default growth budget of a tuning-free basis that only splits (at most one split per horizon of 100 steps,
+#: about 3 functions: 50,000 steps grew MountainCar-v0 from 16 to about 900, Acrobot-v1 from 4,096 to about 5,500)
 DEFAULT_MAX_INITIAL_FUNCTIONS = 100_000
+#: the most functions tuning-free MAWB's tensor start may have active at one state (over every action's basis,
+#: :func:`tensor_start_fits`): Acrobot-v1's 3^6 = 729 at scale 1 fit, 3^7 = 2,187 or the car's 3^10 at scale 0
+#: (every function active everywhere) do not
+MAX_TENSOR_START_ACTIVE = 1_000
 #: the default of every growth threshold, the same for every domain: a split relative to the running mean score, a
 #: confidence test on each conjunction candidate's evidence (:mod:`sb3_mawb.adaptation.auto`); a number is the
 #: thesis' tolerance on the measures of chapter 4
@@ -91,12 +98,14 @@ def make_adaptive_basis(
         ``conjunction_tolerance`` (default ``"auto"``: a time-uniform confidence test on each candidate's evidence,
         :mod:`sb3_mawb.adaptation.auto`); a number is the thesis' tolerance on the measures, ``relevance``
         (``"plain"``, ``"attenuated"``, ``"decayed"``, ``"both"``; default ``"both"``), ``decay`` (default 0.99),
-        ``max_basis_size`` (default ``"auto"``: with an ``"auto"`` threshold 96 functions per state dimension for
-        each action's basis, ``96 D n_actions`` in all, or ``96 D`` for a shared basis; with numeric thresholds no
-        cap; None: never a cap), ``max_scale`` (default 7), ``initial_basis`` (``"tensor"``, the full tensor
-        product, for AWR, which refines the fixed basis of section 5.4;
+        ``max_basis_size`` (default ``"auto"``: with ``"auto"`` thresholds a basis that only splits, AWR or MAWB
+        from the tensor product, grows to ``max_initial_functions``, the memory bound of its start, its pace set by
+        the split rule (at most one split per horizon); a basis with conjunctions to 96 functions per state
+        dimension for each action's basis, ``96 D n_actions`` in all, or ``96 D`` for a shared basis; with numeric
+        thresholds no cap; None: never a cap), ``max_scale`` (default 7), ``initial_basis`` (``"tensor"``, the full
+        tensor product, for AWR, which refines the fixed basis of section 5.4;
         ``"atoms"``, the D one-dimensional sets, for IBFDD and MAWB; tuning-free MAWB starts from the tensor product,
-        without conjunctions, where it fits in the growth budget, :func:`tensor_start_fits`), ``normalise_values``
+        without conjunctions, where it fits, :func:`tensor_start_fits`), ``normalise_values``
         (default False: the learner sees ``f(2^j s - k)``, the measures the normal functions; see
         :class:`~sb3_mawb.bases.growing.GrowingBasis`), ``n_tiles`` (tiles per dimension for
         ``family="tiles"``; ``scale`` then defaults to 0, and ``scale=j`` starts from ``n_tiles * 2^j``); for
@@ -125,6 +134,7 @@ def make_adaptive_basis(
         max_basis_size = default_budget(n_dims, owners) if AUTO in tol.values() else None
     elif max_basis_size is not None:
         check_int("max_basis_size", max_basis_size, 1, why=" (or None for no cap, or 'auto')")
+    limit = check_int("max_initial_functions", kwargs.get("max_initial_functions", DEFAULT_MAX_INITIAL_FUNCTIONS), 1)
     max_weights = check_int("max_weights", kwargs.get("max_weights", DEFAULT_MAX_WEIGHTS), 1)
     if basis in ("ifdd", "ifdd+"):
         family = kwargs.get("family", "tiles")
@@ -134,7 +144,7 @@ def make_adaptive_basis(
         copies = f"{owners} x " if owners > 1 else ""
         what = f"basis={basis!r}: {copies}D x n_tiles = {copies}{n_dims} x {n_tiles}"
         check_size(owners * n_dims * n_tiles, n_actions, max_weights, what, "fewer n_tiles")
-        check_initial(owners * n_dims * n_tiles, what, "fewer n_tiles", kwargs)
+        check_initial(owners * n_dims * n_tiles, what, "fewer n_tiles", limit)
         return IFDDBasis(
             n_dims, n_tiles, tol["ifdd_threshold"], basis == "ifdd+", n_actions, per_action, max_basis_size,
         )  # fmt: skip
@@ -164,13 +174,16 @@ def make_adaptive_basis(
     # n_tiles tiles per dimension are the tiling at scale 0 of that resolution
     scale = kwargs.get("scale", 0 if base_resolution is not None else 1)
     _check_rule_keywords(
-        n_dims, basis, family, base_resolution, scale, split, conj, owners, n_actions, max_weights, kwargs
+        n_dims, basis, family, base_resolution, scale, split, conj, owners, n_actions, max_weights, limit, kwargs
     )
     initial = kwargs.get("initial_basis", "tensor" if basis == "awr" else "atoms")
     if basis == "mawb" and "initial_basis" not in kwargs and split == AUTO and conj == AUTO:
         base = family.base_resolution if base_resolution is None else base_resolution
-        if tensor_start_fits(n_dims, translation_count(family, base * 2 ** int(scale)), owners, max_basis_size):
+        per_dim, width = translation_count(family, base * 2 ** int(scale)), active_per_dimension(family)
+        if tensor_start_fits(n_dims, per_dim, width, owners, limit):
             initial, conj = "tensor", None
+    if kwargs.get("max_basis_size", "auto") == "auto" and split == AUTO and conj is None:
+        max_basis_size = limit  # splits only: no candidates, so the memory bound of the start bounds the growth
     return RuleBasis(
         n_dims, family, scale, split, conj, n_actions, per_action, kwargs.get("relevance", "both"),
         kwargs.get("decay", 0.99), basis == "mawb", max_basis_size, kwargs.get("max_scale", 7), initial,
@@ -178,25 +191,41 @@ def make_adaptive_basis(
     )  # fmt: skip
 
 
-def tensor_start_fits(n_dims: int, per_dim: int, owners: int, max_basis_size: int | None) -> bool:
+def active_per_dimension(family: Family) -> int:
+    """How many translates of ``family`` are nonzero at a generic point: the length of its support rounded up (3
+    for the order-2 B-spline, 1 for Haar and tiles, 3 for db2).
+
+    :param family: the one-dimensional family.
+    """
+    a, b = family.support
+    return int(math.ceil(b - a))
+
+
+def tensor_start_fits(n_dims: int, per_dim: int, width: int, owners: int, max_initial_functions: int) -> bool:
     """Whether tuning-free MAWB starts from the full tensor product at its initial scale and grows by splits only
     (AWR's start, section 5.4) instead of from the one-dimensional atoms with conjunctions (section 7.1): when the
-    tensor product, ``owners x per_dim^D`` functions, fits in the growth budget ``max_basis_size``.
+    tensor product, ``owners x per_dim^D`` functions, is no larger than ``max_initial_functions`` (default
+    :data:`DEFAULT_MAX_INITIAL_FUNCTIONS`, the memory and build-time bound of any adaptive start) and a state
+    activates at most :data:`MAX_TENSOR_START_ACTIVE` of them, ``owners x min(per_dim, width)^D`` (the step's cost
+    is linear in the active functions).
 
     The products of initial atoms that MAWB's conjunctions add lie in the span of that tensor product (B-spline and
-    wavelet scaling functions sum to a constant), so from it there is nothing for them to add; where it fits, a
-    start from the atoms spends the budget on an additive basis first. Measured with the defaults (5 seeds,
-    docs/benchmarks/scaling.md): on CartPole-v1 at 25,000 steps 493 from the tensor product against 432 from the
-    atoms, and the tensor product with conjunctions on top collapsed to 10-90 in 4 of 5 runs (linearly dependent
-    functions); on MountainCar-v0 -136 against -154. Acrobot-v1 (4^6 = 4,096 functions against a budget of 576)
-    and the n-lane car keep the atoms.
+    wavelet scaling functions sum to a constant), so from it there is nothing for them to add; where it can be
+    built, a start from the atoms spends its growth on an additive basis first. Measured with the defaults
+    (docs/benchmarks/defaults.md): on Acrobot-v1 (4^6 = 4,096 functions) the atoms start ended at -164.8 +- 11.7
+    after 50,000 steps (10 seeds), the tensor start at -96 (3 seeds), where the best fixed basis has -107.8; on
+    CartPole-v1 at 25,000 steps 493 from the tensor product against 432 from the atoms, and the tensor product with
+    conjunctions on top collapsed to 10-90 in 4 of 5 runs (linearly dependent functions, docs/benchmarks/scaling.md).
+    The car from 9 dimensions at scale 1 (4^9 > 100,000) and from 11 at scale 0 keeps the atoms.
 
     :param n_dims: the state dimension ``D``.
     :param per_dim: the initial atoms per dimension.
+    :param width: the atoms of one dimension active at a state (:func:`active_per_dimension`).
     :param owners: the growing bases (the actions, or 1 when shared).
-    :param max_basis_size: the growth budget (None: no budget, the atoms start).
+    :param max_initial_functions: the most functions an adaptive basis may start with.
     """
-    return max_basis_size is not None and owners * per_dim**n_dims <= max_basis_size
+    active = owners * min(per_dim, width) ** n_dims
+    return owners * per_dim**n_dims <= max_initial_functions and active <= MAX_TENSOR_START_ACTIVE
 
 
 def _check_rule_keywords(
@@ -210,6 +239,7 @@ def _check_rule_keywords(
     owners: int,
     n_actions: int,
     max_weights: int,
+    limit: int,
     kwargs: dict[str, Any],
 ) -> None:
     """Check the wavelet rules' keywords and refuse an initial basis (``owners`` copies of it, one per action's own
@@ -238,21 +268,20 @@ def _check_rule_keywords(
         n_initial = owners * n_dims * per_dim
         fix = "a lower scale"
     check_size(n_initial, n_actions, max_weights, what, fix)
-    check_initial(n_initial, what, fix, kwargs)
+    check_initial(n_initial, what, fix, limit)
     if conj is not None:
         check_candidates(n_dims, per_dim, owners, basis, scale, kwargs.get("max_candidates", DEFAULT_MAX_CANDIDATES))
 
 
-def check_initial(n_initial: int, what: str, fix: str, kwargs: dict[str, Any]) -> None:
+def check_initial(n_initial: int, what: str, fix: str, limit: int) -> None:
     """Refuse an adaptive basis that would start with more than ``max_initial_functions`` functions (default
     :data:`DEFAULT_MAX_INITIAL_FUNCTIONS`), counted before any is stored.
 
     :param n_initial: the initial functions over every action's basis.
     :param what: the configuration and its size formula, for the message.
     :param fix: the keyword changes that make it smaller.
-    :param kwargs: the basis keywords (``max_initial_functions`` among them, or not).
+    :param limit: ``max_initial_functions``.
     """
-    limit = check_int("max_initial_functions", kwargs.get("max_initial_functions", DEFAULT_MAX_INITIAL_FUNCTIONS), 1)
     if n_initial > limit:
         raise ValueError(
             f"This adaptive basis would start too large: {what} = {n_initial:,} functions, above "
