@@ -212,8 +212,8 @@ def tensor_start_fits(n_dims: int, per_dim: int, width: int, owners: int, max_in
     The products of initial atoms that MAWB's conjunctions add lie in the span of that tensor product (B-spline and
     wavelet scaling functions sum to a constant), so from it there is nothing for them to add; where it can be
     built, a start from the atoms spends its growth on an additive basis first. Measured with the defaults
-    (docs/benchmarks/defaults.md): on Acrobot-v1 (4^6 = 4,096 functions) the atoms start ended at -164.8 +- 11.7
-    after 50,000 steps (10 seeds), the tensor start at -96 (3 seeds), where the best fixed basis has -107.8; on
+    (docs/benchmarks/defaults.md, 10 seeds): on Acrobot-v1 (4^6 = 4,096 functions) the atoms start ended at
+    -164.8 +- 11.7 after 50,000 steps, the tensor start at -109.8 +- 9.2, the best fixed basis at -107.8 +- 4.5; on
     CartPole-v1 at 25,000 steps 493 from the tensor product against 432 from the atoms, and the tensor product with
     conjunctions on top collapsed to 10-90 in 4 of 5 runs (linearly dependent functions, docs/benchmarks/scaling.md).
     The car from 9 dimensions at scale 1 (4^9 > 100,000) and from 11 at scale 0 keeps the atoms.
