@@ -1,4 +1,4 @@
-"""Exploration and discount defaults: the epsilon schedule by hand, a +1-a-step chain, the gamma-1 warning."""
+"""Exploration and discount defaults: the epsilon schedule by hand, a +1-a-step chain, the discount warnings."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.wrappers import TimeLimit
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_mawb import AdaptiveLinearSarsa
 from sb3_mawb.sarsa.exploration import DEFAULT_EXPLORATION, EpsilonSchedule
@@ -143,21 +144,42 @@ def test_auto_step_size_does_not_lock_on_the_chain() -> None:
 
 
 def test_gamma_1_on_a_task_without_termination_warns() -> None:
-    """The chain is only ever truncated: at gamma 1 its values have no fixed point. The learner warns once, at the
-    end of episode GAMMA_WARN_EPISODES; at the default gamma 0.999 it does not (its values head for 1,000)."""
+    """The chain is only ever truncated, after 10 steps: at gamma 1 its values have no fixed point. The learner
+    warns once, at the end of episode GAMMA_WARN_EPISODES, and names the gamma whose horizon is one episode,
+    1 - 1 / 10 = 0.9."""
     steps = GAMMA_WARN_EPISODES * CHAIN_STEPS
     model = AdaptiveLinearSarsa("WaveletPolicy", chain(), seed=0, gamma=1.0)
     model.learn(steps - 1)
-    with pytest.warns(RuntimeWarning, match=f"gamma is 1 and none of the first {GAMMA_WARN_EPISODES} episodes"):
+    match = f"gamma is 1 and none of the first {GAMMA_WARN_EPISODES} episodes terminated .* gamma <= 1 - 1 / 10 = 0.9 "
+    with pytest.warns(RuntimeWarning, match=match):
         model.learn(1, reset_num_timesteps=False)  # the last step of episode 50
     assert model.terminations == 0 and model._episode_num == GAMMA_WARN_EPISODES
+
+
+def test_a_horizon_longer_than_the_episodes_of_a_task_without_termination_warns() -> None:
+    """Below 1 the chain's values head for 1 / (1 - gamma), reached from 0 only after many times the horizon: at
+    the default 0.999 (a horizon of 1,000 steps, 100 times the 10-step episodes) they are 102.8-105.5 of 1,000 after
+    the 500 steps of 50 episodes, and the learner warns; at gamma 0.9 (a horizon of 10 steps, one episode) they are
+    within 0.5 of their 10 (truncation is bootstrapped: taken for termination, Q would be the steps left, 1 to 10)
+    and it does not. Without a Monitor (a VecEnv given as it is) the episodes' length is
+    unknown and only gamma 1 warns."""
+    steps = GAMMA_WARN_EPISODES * CHAIN_STEPS
     default = AdaptiveLinearSarsa("WaveletPolicy", chain(), seed=0)
     assert default.gamma == 0.999
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", RuntimeWarning)
+    match = "gamma is 0.999 .* the horizon 1 / \\(1 - gamma\\) = 1,000 steps is 100.0 times the episodes' 10"
+    with pytest.warns(RuntimeWarning, match=match):
         default.learn(steps)
     q = start_q(default)
-    assert np.all(q > 50.0) and np.all(q < 1.0 / (1.0 - 0.999))  # measured 102.8-105.5 after 500 steps
+    assert np.all(q > 100.0) and np.all(q < 110.0)
+    short = AdaptiveLinearSarsa("WaveletPolicy", chain(), seed=0, gamma=0.9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        short.learn(steps)
+        AdaptiveLinearSarsa("WaveletPolicy", DummyVecEnv([chain]), seed=0).learn(steps)
+    assert short._episode_num == GAMMA_WARN_EPISODES
+    assert start_q(short) == pytest.approx(np.full((2, 2), 10.0), abs=0.5)
+    with pytest.warns(RuntimeWarning, match="gamma is 1 .* Pass gamma < 1 unless"):
+        AdaptiveLinearSarsa("WaveletPolicy", DummyVecEnv([chain]), seed=0, gamma=1.0).learn(steps)
 
 
 def test_an_epsilon_set_by_hand_replaces_the_schedule(tmp_path) -> None:

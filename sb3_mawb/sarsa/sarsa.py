@@ -52,7 +52,8 @@ SelfAdaptiveLinearSarsa = TypeVar("SelfAdaptiveLinearSarsa", bound="AdaptiveLine
 UNIFORM_BLOCK = 4096
 #: share of clipped observations (after this many steps) past which the learner warns once
 CLIP_WARN_SHARE, CLIP_WARN_AFTER = 0.05, 1000
-#: with gamma 1, episodes that all end by truncation up to this many make the learner warn once
+#: episodes that all end by truncation up to this many make the learner warn once, with gamma 1 or with a horizon
+#: 1 / (1 - gamma) longer than an episode
 GAMMA_WARN_EPISODES = 50
 
 
@@ -98,9 +99,11 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         (default :data:`~sb3_mawb.sarsa.step_size.AUTO_START`).
     :param gamma: the discount factor. The default 0.999 was chosen on the benchmark of docs/benchmarks/defaults.md:
         SB3's 0.99 failed the 1,000-step room (the thesis' DiscontinuousRoom-v0), the thesis' 1 learned CartPole-v1
-        more slowly. With gamma 1 on a task whose episodes never terminate (only truncated by a time limit) the
-        values have no fixed point: the learner warns once when none of the first ``GAMMA_WARN_EPISODES`` episodes
-        terminated.
+        more slowly. On a task whose episodes never terminate (only truncated by a time limit) the learner warns
+        once when none of the first ``GAMMA_WARN_EPISODES`` episodes terminated and the horizon ``1 / (1 - gamma)``
+        is longer than an episode: with gamma 1 the values have no fixed point, below 1 they head for the rewards
+        summed over the horizon, which from 0 takes them far longer than the episodes (Pendulum-v1's 200 steps at
+        gamma 0.999, docs/benchmarks/defaults.md).
     :param trace_decay: lambda of Sarsa(lambda).
     :param exploration_rate: epsilon of the epsilon-greedy policy: a constant in [0, 1] (the thesis' 0.05) or an
         :class:`~sb3_mawb.sarsa.exploration.EpsilonSchedule` over steps of experience (default: 1 down to 0.05
@@ -410,7 +413,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         if done:
             self._episode_num += 1
             self._check_clipping()
-            self._check_discount()
+            self._check_discount(int(info.get("episode", {}).get("l", 0)))
             self._start_episode(k, new_obs, " (after the reset)")
         else:
             slot.cur, slot.nxt = nxt, cur
@@ -432,17 +435,41 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
                 stacklevel=2,
             )
 
-    def _check_discount(self) -> None:
-        """Warn once, at episode ``GAMMA_WARN_EPISODES``, when gamma is 1 and no episode has terminated: the task
-        looks like one without termination, where undiscounted values have no fixed point (section 2.3.1)."""
-        if self.gamma == 1.0 and self.terminations == 0 and self._episode_num == GAMMA_WARN_EPISODES:
-            warnings.warn(
-                f"gamma is 1 and none of the first {GAMMA_WARN_EPISODES} episodes terminated (all were truncated by "
-                "a time limit): on a task without termination the undiscounted values grow without bound. Pass "
-                "gamma < 1 (e.g. 0.999, the default) unless the task does terminate.",
-                RuntimeWarning,
-                stacklevel=3,
+    def _check_discount(self, length: int) -> None:
+        """Warn once, at episode ``GAMMA_WARN_EPISODES``, when no episode has terminated (the task looks like one
+        without termination, every episode truncated by a time limit) and the discount's horizon ``1 / (1 - gamma)``
+        is longer than the episodes: at gamma 1 the values have no fixed point (section 2.3.1); below 1 they head
+        for the rewards summed over the horizon, ``1 / (1 - gamma)`` times the reward, and from Q = 0 they get there
+        only after many times the horizon, while the greedy policy follows how often each action was tried rather
+        than what it earns.
+
+        :param length: the steps of the episode that just ended (the Monitor's ``info["episode"]["l"]``; 0 when
+            no Monitor reports it: then only gamma 1 warns).
+        """
+        if self.terminations or self._episode_num != GAMMA_WARN_EPISODES:
+            return
+        if self.gamma == 1.0:
+            problem = "on a task without termination the undiscounted values grow without bound"
+        elif 0 < length * (1.0 + 1e-9) < 1.0 / (1.0 - self.gamma):  # a horizon of exactly an episode passes
+            horizon = 1.0 / (1.0 - self.gamma)
+            problem = (
+                f"the horizon 1 / (1 - gamma) = {horizon:,.0f} steps is {horizon / length:,.1f} times the episodes' "
+                f"{length}, and the values, which head for the rewards summed over the horizon, get there from 0 "
+                "only after many times that many steps"
             )
+        else:
+            return
+        fix = (
+            f"gamma <= 1 - 1 / {length} = {1.0 - 1.0 / length:g} (a horizon no longer than an episode)"
+            if length
+            else "gamma < 1"
+        )
+        warnings.warn(
+            f"gamma is {self.gamma:g} and none of the first {GAMMA_WARN_EPISODES} episodes terminated (all were "
+            f"truncated by a time limit): {problem}. Pass {fix} unless the task does terminate.",
+            RuntimeWarning,
+            stacklevel=3,
+        )
 
     def _setup_episodes(self, reset_num_timesteps: bool) -> None:
         """Give the Sarsa(lambda) object this run's hyperparameters and one trace store and pair of active sets per
