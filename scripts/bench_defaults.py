@@ -5,6 +5,7 @@ tables and targets.
   python scripts/bench_defaults.py --learners random MAWB AWR IBFDD "B-spline o2 s2" "Fourier o3" DQN "DQN rl-zoo3" \
       --also "B-spline o2 s2:auto" "MAWB:recipe" --runs 10
   python scripts/bench_defaults.py --report
+  python scripts/bench_defaults.py --report --tasks highway-fast-v0 merge-v0  # their seeds only (5,000 steps a run)
 """
 
 from __future__ import annotations
@@ -25,7 +26,9 @@ def main() -> None:
     parser.add_argument("--first-run", type=int, default=0, help="the first run's index (its seed)")
     parser.add_argument("--steps", type=int, default=0, help="the step budget of every run (0: each task's own)")
     parser.add_argument("--out", type=Path, default=Path("results/bench_defaults.jsonl"), help="the JSON-lines records")
-    parser.add_argument("--report", action="store_true", help="print the tables and targets of what has finished")
+    parser.add_argument(
+        "--report", action="store_true", help="print the tables and targets of what has finished (of --tasks)"
+    )
     args = parser.parse_args()
     names = list(bench.TASKS) if args.tasks == ["all"] else args.tasks
     if args.tasks in (["choose"], ["held-out"]):
@@ -48,7 +51,7 @@ def main() -> None:
 
     bench.run_missing(args.out, jobs, show)
     if args.report:
-        rows = bench.complete_seeds(bench.read_rows(args.out))
+        rows = bench.complete_seeds([r for r in bench.read_rows(args.out) if r["task"] in names])
         table = bench.cells(rows)
         print(bench.curve_table(table, rows, "default"))
         print("\nChoosing the defaults (choose half):\n")
