@@ -145,12 +145,12 @@ def test_auto_step_size_does_not_lock_on_the_chain() -> None:
 
 def test_gamma_1_on_a_task_without_termination_warns() -> None:
     """The chain is only ever truncated, after 10 steps: at gamma 1 its values have no fixed point. The learner
-    warns once, at the end of episode GAMMA_WARN_EPISODES, and names the gamma whose horizon is one episode,
-    1 - 1 / 10 = 0.9."""
+    warns once, at the end of episode GAMMA_WARN_EPISODES, and names the gamma whose horizon is half an episode,
+    1 - 2 / 10 = 0.8."""
     steps = GAMMA_WARN_EPISODES * CHAIN_STEPS
     model = AdaptiveLinearSarsa("WaveletPolicy", chain(), seed=0, gamma=1.0)
     model.learn(steps - 1)
-    match = f"gamma is 1 and none of the first {GAMMA_WARN_EPISODES} episodes terminated .* gamma <= 1 - 1 / 10 = 0.9 "
+    match = f"gamma is 1 and none of the first {GAMMA_WARN_EPISODES} episodes terminated .* 1 - 2 / 10 = 0.8 unless"
     with pytest.warns(RuntimeWarning, match=match):
         model.learn(1, reset_num_timesteps=False)  # the last step of episode 50
     assert model.terminations == 0 and model._episode_num == GAMMA_WARN_EPISODES

@@ -460,7 +460,8 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         else:
             return
         fix = (
-            f"gamma <= 1 - 1 / {length} = {1.0 - 1.0 / length:g} (a horizon no longer than an episode)"
+            f"a gamma whose horizon is shorter than an episode, e.g. half of it, 1 - 2 / {length} = "
+            f"{1.0 - 2.0 / length:g}"
             if length
             else "gamma < 1"
         )
