@@ -1,8 +1,9 @@
 """Why the car's return falls with dimension: the scaling sweep with one change at a time (sb3_mawb.experiments.
-scaling_variants), one JSON line per run; or where the sweep's policy drives, or the reference policies."""
+scaling_variants), one JSON line per run; or where the sweep's policy drives, the reference policies, or Sarsa on
+the hand-laid lane structure, with and without the start's distance atoms."""
 
 from sb3_mawb.experiments import cli
-from sb3_mawb.experiments.scaling_variants import VARIANTS, diagnose, references, variants
+from sb3_mawb.experiments.scaling_variants import HAND_BASES, VARIANTS, diagnose, hand_basis_run, references, variants
 
 if __name__ == "__main__":
     import json
@@ -13,7 +14,15 @@ if __name__ == "__main__":
     cli.add_runs(parser, 3)
     parser.add_argument("--diagnose", action="store_true", help="drive the sweep's greedy policy (run 0) instead")
     parser.add_argument("--references", action="store_true", help="drive the reference policies instead")
+    parser.add_argument(
+        "--hand-basis", action="store_true", help="Sarsa on the hand-laid lane structure (both bases) instead"
+    )
     args = parser.parse_args()
     rows = diagnose(args.dims) if args.diagnose else references(args.dims) if args.references else None
+    if args.hand_basis:
+        rows = (
+            hand_basis_run(d, run, basis == HAND_BASES[0]) for basis in HAND_BASES for d in args.dims
+            for run in range(args.runs)
+        )  # fmt: skip
     for row in rows or variants(args.variants, args.dims, args.runs):
         print(json.dumps(row), flush=True)

@@ -13,6 +13,10 @@ one shared basis, 20 episodes of 1,000 steps adapting throughout) with one chang
 :func:`diagnose` trains the sweep's configuration (run 0's seed) and drives its greedy policy for 2 episodes: steps on
 a shoulder, collisions, lane changes and the mean lane position (0 left shoulder, 1 right shoulder); :func:`references`
 drives the reference policies (scripted, never changing lanes, always left, random).
+
+:func:`hand_basis_run` asks what a good linear basis would need: it lays by hand onto default MAWB's start the
+structure the diagnosis names (:func:`lay_lane_structure`: the lane dimension resolved to the lanes, lane x distance
+conjunctions), freezes it and runs Sarsa with the defaults for the sweep's 20 episodes.
 """
 
 from __future__ import annotations
@@ -27,11 +31,13 @@ import numpy as np
 from stable_baselines3.common.monitor import Monitor
 
 from sb3_mawb import AdaptiveLinearSarsa
+from sb3_mawb.bases.base import Growth
+from sb3_mawb.bases.growing import GrowingBasis
 from sb3_mawb.callbacks import AdaptationSchedule, EpisodeRecorder
 from sb3_mawb.envs.car import LANE_LEFT
 from sb3_mawb.experiments import Config, grid, learn_episodes, make_model, task_seed
 from sb3_mawb.experiments.scaling import REFERENCES as SCALING_REFERENCES
-from sb3_mawb.experiments.scaling import drive
+from sb3_mawb.experiments.scaling import drive, sweep
 
 #: a policy to drive: (observation, env) -> action
 Policy = Callable[[np.ndarray, gym.Env], int]
@@ -153,3 +159,106 @@ def diagnose(dims: Sequence[int], seeds: Sequence[int] = (100, 101)) -> Iterator
         for seed in seeds:
             row = drive(d - 1, greedy, seed)
             yield dict(dims=d, seed=seed, **row)
+
+
+#: the scale of the distance atoms in :func:`lay_lane_structure`'s conjunctions: resolution 16, order-2 B-splines
+#: 3 / 16 = 0.19 of the sensor range wide; a car 15 m (0.1) ahead is hit in the next step
+HAND_DISTANCE_SCALE = 4
+#: :func:`hand_basis_run`'s two bases: the structure laid onto default MAWB's start, and the same without the start's
+#: one-dimensional distance atoms (a basis MAWB cannot reach: it never removes a function)
+HAND_BASES = ("on the start", "without the distance atoms")
+
+
+def lane_scale(n_lanes: int) -> int:
+    """The coarsest scale ``j`` with ``2^j >= n + 1``: its ``2^j + 2`` order-2 B-splines on the lane coordinate
+    ``p / (n + 1)`` tell all ``n + 2`` lane positions (both shoulders included) apart (their values there have rank
+    ``n + 2``, a test); 4 on 9 lanes, 7 on 99.
+
+    :param n_lanes: the road lanes ``n``.
+    """
+    return int(n_lanes).bit_length()
+
+
+def lay_lane_structure(
+    model: AdaptiveLinearSarsa, distance_scale: int = HAND_DISTANCE_SCALE, distance_atoms: bool = True
+) -> dict[str, int]:
+    """Grow default MAWB's fresh start on the car by hand, through the basis' own growth operations (each change
+    applied to the weights as the learner applies a rule's), into the structure the diagnosis (docs/RESULTS.md, "Why
+    the return falls with dimension") says the task needs, and freeze it:
+
+    - the lane dimension split to :func:`lane_scale` (every lane position its own functions; splits, eq. 5.1);
+    - for each lane function, and each lane ``i`` in its support, the conjunctions (chapter 6) with the distance
+      atoms at ``distance_scale`` of lanes ``i - 1``, ``i`` and ``i + 1``: the car ahead in the lane each action
+      leads to;
+    - ``distance_atoms=False`` also removes the start's one-dimensional distance atoms, which are active at every
+      state and add to Q whatever the agent's lane.
+
+    :param model: an untrained default MAWB model on ``NLaneCar-v0`` (one shared basis from the atoms at scale 0).
+    :param distance_scale: the scale of the distance atoms in the conjunctions.
+    :param distance_atoms: keep the start's one-dimensional distance atoms.
+    :return: the lane scale, the lane functions, the conjunctions and the functions at the end.
+    """
+    extractor = model.policy.features_extractor
+    basis, sarsa = extractor.basis, extractor.sarsa
+    if not isinstance(basis, GrowingBasis) or basis.n_splits or basis.n_conjunctions:
+        raise ValueError(
+            f"lay_lane_structure needs an untrained MAWB model (a growing basis that has not grown), got "
+            f"{type(basis).__name__}; pass make_model(sweep('default', [dims])[0], seed)."
+        )
+    n_lanes = basis.n_dims - 1
+    top = lane_scale(n_lanes)
+
+    def one_dimensional(dim: int) -> list[int]:
+        atoms = [(int(t), basis.store.atoms_of(int(t))) for t in basis.store.live_ids()]
+        return [t for t, key in atoms if len(key) == 1 and int(basis.atoms.dim[key[0]]) == dim]
+
+    for _ in range(top - basis.scale):
+        for tile in one_dimensional(n_lanes):
+            sarsa.apply(basis.split(tile, 0), basis.capacity, basis.shrink)
+    lane_atoms = [basis.store.atoms_of(t)[0] for t in one_dimensional(n_lanes)]
+    resolution = basis.atoms.resolution(0, top)
+    low, high = basis.family.support
+    translations = basis.family.translations(basis.atoms.resolution(0, distance_scale))
+    growth = Growth()
+    for a in lane_atoms:
+        k = int(basis.atoms.k[a])
+        lanes = [i for i in range(1, n_lanes + 1) if k + low < i / (n_lanes + 1) * resolution < k + high]
+        for dim in sorted({d for i in lanes for d in (i - 2, i - 1, i) if 0 <= d < n_lanes}):
+            for kd in translations:
+                key = basis.store.canonical((a, basis.atoms.atom(dim, 0, distance_scale, int(kd))))
+                if basis.store.find(-1, key) < 0:
+                    growth.added.append(basis.add_tile(-1, key))
+    if not distance_atoms:
+        for dim in range(n_lanes):
+            for tile in one_dimensional(dim):
+                basis.store.remove(tile)
+                growth.removed.append(tile)
+        basis.version += 1
+    sarsa.apply(growth, basis.capacity, basis.shrink)
+    basis.freeze()
+    return dict(lane_scale=top, lane_functions=len(lane_atoms), conjunctions=len(growth.added), n_basis=basis.n_basis)
+
+
+def hand_basis_run(dims: int, run: int, distance_atoms: bool = True) -> dict[str, Any]:
+    """Run ``run`` of the default sweep's configuration at ``dims`` dimensions (its seed, Sarsa settings and 20
+    episodes of 1,000 steps) on the frozen basis of :func:`lay_lane_structure`: the return of every episode, the
+    step size at the end, and the greedy policy driven once (seed ``1000 + run``: steps on a shoulder, collisions).
+
+    :param dims: the state dimensions (``n_lanes + 1``).
+    :param run: the run's index.
+    :param distance_atoms: keep the start's one-dimensional distance atoms.
+    """
+    config = sweep("default", [dims])[0]
+    model = make_model(config, task_seed(config, run))
+    built = lay_lane_structure(model, distance_atoms=distance_atoms)
+    recorder = EpisodeRecorder()
+    learn_episodes(model, config.protocol.episodes, [recorder])
+
+    def greedy(obs: np.ndarray, env: gym.Env) -> int:
+        return int(model.predict(obs, deterministic=True)[0])
+
+    returns = [float(row[1]) for row in recorder.rows]
+    return dict(
+        basis=HAND_BASES[0 if distance_atoms else 1], dims=dims, run=run, returns=returns, final=returns[-1],
+        alpha=float(model.alpha), greedy=drive(dims - 1, greedy, 1000 + run), **built,
+    )  # fmt: skip
