@@ -3,6 +3,7 @@ scaling_variants), one JSON line per run; or where the sweep's policy drives, th
 the hand-laid lane structure, with and without the start's distance atoms."""
 
 from sb3_mawb.experiments import cli
+from sb3_mawb.experiments.scaling import MODES
 from sb3_mawb.experiments.scaling_variants import HAND_BASES, VARIANTS, diagnose, hand_basis_run, references, variants
 
 if __name__ == "__main__":
@@ -17,11 +18,12 @@ if __name__ == "__main__":
     parser.add_argument(
         "--hand-basis", action="store_true", help="Sarsa on the hand-laid lane structure (both bases) instead"
     )
+    parser.add_argument("--mode", default="default", choices=list(MODES), help="the sweep's mode --hand-basis runs")
     args = parser.parse_args()
     rows = diagnose(args.dims) if args.diagnose else references(args.dims) if args.references else None
     if args.hand_basis:
         rows = (
-            hand_basis_run(d, run, basis == HAND_BASES[0]) for basis in HAND_BASES for d in args.dims
+            hand_basis_run(d, run, basis == HAND_BASES[0], args.mode) for basis in HAND_BASES for d in args.dims
             for run in range(args.runs)
         )  # fmt: skip
     for row in rows or variants(args.variants, args.dims, args.runs):

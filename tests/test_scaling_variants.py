@@ -42,19 +42,22 @@ def test_lane_scale_tells_every_lane_position_apart() -> None:
     assert [script.lane_scale(n) for n in (1, 3, 9, 19, 39, 99)] == [1, 2, 4, 5, 6, 7]  # the first 2^j >= n + 1
 
 
-@pytest.mark.parametrize("distance_atoms", [True, False])
-def test_lay_lane_structure_counts_and_lane_rank(distance_atoms: bool) -> None:
-    config = script.sweep("default", [10])[0]
+@pytest.mark.parametrize(("mode", "distance_atoms"), [("default", True), ("default", False), ("thesis", True)])
+def test_lay_lane_structure_counts_and_lane_rank(mode: str, distance_atoms: bool) -> None:
+    config = script.sweep(mode, [10])[0]
     model = script.make_model(config, seed=0)
     built = script.lay_lane_structure(model, distance_atoms=distance_atoms)
     basis = model.policy.features_extractor.basis
+    owners = len(basis.owners)  # the defaults' shared basis, or the thesis' one per action: each owner gets it all
+    assert owners == (3 if mode == "thesis" else 1)
     # 9 lanes: the lane coordinate split to scale 4 (resolution 16, translations -2..15: 18 functions); lane i sits at
     # u = 16 i / 10 = 1.6 i, inside the support (k, k + 3) of atoms k = u - 3 .. u; the distance dimensions of lanes
     # i - 1, i, i + 1 over every atom's lanes number 0, 2, 2, 3, 4, 4, 4, 3, 4, 4, 3, 4, 4, 4, 3, 2, 2, 0 (52), each
     # with the 18 distance atoms of scale 4: 936 conjunctions; the start's 27 distance atoms stay or go
-    assert built == dict(lane_scale=4, lane_functions=18, conjunctions=936, n_basis=18 + 936 + 27 * distance_atoms)
-    assert basis.n_basis == built["n_basis"] and not basis.adapting
-    assert basis.n_splits == 3 + 4 + 6 + 10  # every lane function of scales 0-3 split once (2^j + 2 of scale j)
+    n_basis = owners * (18 + 936 + 27 * distance_atoms)
+    assert built == dict(lane_scale=4, lane_functions=18, conjunctions=936 * owners, n_basis=n_basis)
+    assert basis.n_basis == n_basis and not basis.adapting
+    assert basis.n_splits == owners * (3 + 4 + 6 + 10)  # every lane function of scales 0-3 split once (2^j + 2)
     keys = {int(t): basis.store.atoms_of(int(t)) for t in basis.store.live_ids()}
     order = sorted(t for t, key in keys.items() if len(key) == 1 and int(basis.atoms.dim[key[0]]) == 9)
     lane_tiles = set(order)
@@ -67,11 +70,11 @@ def test_lay_lane_structure_counts_and_lane_rank(distance_atoms: bool) -> None:
         for i, v in zip(idx[:n], val[:n], strict=True):
             if int(i) in lane_tiles:
                 values[p, order.index(int(i))] = v
-    np.testing.assert_allclose(values.sum(axis=1), 1.0, atol=1e-12)  # a partition of unity on the lane coordinate
+    np.testing.assert_allclose(values.sum(axis=1), owners, atol=1e-12)  # each owner's partition of unity on the lane
     assert np.linalg.matrix_rank(values) == 11  # every lane position, both shoulders too, has its own Q
     with pytest.raises(ValueError, match="untrained MAWB model"):
         script.lay_lane_structure(model)  # a basis that has grown is refused, unchanged
-    assert basis.n_basis == built["n_basis"]
+    assert basis.n_basis == n_basis
 
 
 @pytest.mark.slow

@@ -193,7 +193,8 @@ def lay_lane_structure(
     - ``distance_atoms=False`` also removes the start's one-dimensional distance atoms, which are active at every
       state and add to Q whatever the agent's lane.
 
-    :param model: an untrained default MAWB model on ``NLaneCar-v0`` (one shared basis from the atoms at scale 0).
+    :param model: an untrained MAWB model of :func:`~sb3_mawb.experiments.scaling.sweep` on ``NLaneCar-v0`` (from the
+        atoms at scale 0; the defaults' shared basis, or the thesis' one per action, each owner given the structure).
     :param distance_scale: the scale of the distance atoms in the conjunctions.
     :param distance_atoms: keep the start's one-dimensional distance atoms.
     :return: the lane scale, the lane functions, the conjunctions and the functions at the end.
@@ -215,7 +216,7 @@ def lay_lane_structure(
     for _ in range(top - basis.scale):
         for tile in one_dimensional(n_lanes):
             sarsa.apply(basis.split(tile, 0), basis.capacity, basis.shrink)
-    lane_atoms = [basis.store.atoms_of(t)[0] for t in one_dimensional(n_lanes)]
+    lane_atoms = sorted({basis.store.atoms_of(t)[0] for t in one_dimensional(n_lanes)})
     resolution = basis.atoms.resolution(0, top)
     low, high = basis.family.support
     translations = basis.family.translations(basis.atoms.resolution(0, distance_scale))
@@ -226,8 +227,9 @@ def lay_lane_structure(
         for dim in sorted({d for i in lanes for d in (i - 2, i - 1, i) if 0 <= d < n_lanes}):
             for kd in translations:
                 key = basis.store.canonical((a, basis.atoms.atom(dim, 0, distance_scale, int(kd))))
-                if basis.store.find(-1, key) < 0:
-                    growth.added.append(basis.add_tile(-1, key))
+                for owner in basis.owners:
+                    if basis.store.find(owner, key) < 0:
+                        growth.added.append(basis.add_tile(owner, key))
     if not distance_atoms:
         for dim in range(n_lanes):
             for tile in one_dimensional(dim):
@@ -239,16 +241,18 @@ def lay_lane_structure(
     return dict(lane_scale=top, lane_functions=len(lane_atoms), conjunctions=len(growth.added), n_basis=basis.n_basis)
 
 
-def hand_basis_run(dims: int, run: int, distance_atoms: bool = True) -> dict[str, Any]:
-    """Run ``run`` of the default sweep's configuration at ``dims`` dimensions (its seed, Sarsa settings and 20
+def hand_basis_run(dims: int, run: int, distance_atoms: bool = True, mode: str = "default") -> dict[str, Any]:
+    """Run ``run`` of ``mode``'s sweep configuration at ``dims`` dimensions (its seed, Sarsa settings and 20
     episodes of 1,000 steps) on the frozen basis of :func:`lay_lane_structure`: the return of every episode, the
     step size at the end, and the greedy policy driven once (seed ``1000 + run``: steps on a shoulder, collisions).
 
     :param dims: the state dimensions (``n_lanes + 1``).
     :param run: the run's index.
     :param distance_atoms: keep the start's one-dimensional distance atoms.
+    :param mode: the sweep's mode whose configuration runs (a key of :data:`~sb3_mawb.experiments.scaling.MODES`):
+        its basis form, Sarsa settings and seeds (the two modes' seeds are the same).
     """
-    config = sweep("default", [dims])[0]
+    config = sweep(mode, [dims])[0]
     model = make_model(config, task_seed(config, run))
     built = lay_lane_structure(model, distance_atoms=distance_atoms)
     recorder = EpisodeRecorder()
@@ -259,6 +263,6 @@ def hand_basis_run(dims: int, run: int, distance_atoms: bool = True) -> dict[str
 
     returns = [float(row[1]) for row in recorder.rows]
     return dict(
-        basis=HAND_BASES[0 if distance_atoms else 1], dims=dims, run=run, returns=returns, final=returns[-1],
-        alpha=float(model.alpha), greedy=drive(dims - 1, greedy, 1000 + run), **built,
+        mode=mode, basis=HAND_BASES[0 if distance_atoms else 1], dims=dims, run=run, returns=returns,
+        final=returns[-1], alpha=float(model.alpha), greedy=drive(dims - 1, greedy, 1000 + run), **built,
     )  # fmt: skip
