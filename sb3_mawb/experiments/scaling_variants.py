@@ -182,7 +182,7 @@ def lane_scale(n_lanes: int) -> int:
 def lay_lane_structure(
     model: AdaptiveLinearSarsa, distance_scale: int = HAND_DISTANCE_SCALE, distance_atoms: bool = True
 ) -> dict[str, int]:
-    """Grow default MAWB's fresh start on the car by hand, through the basis' own growth operations (each change
+    """Grow MAWB's fresh start on the car by hand, through the basis' own growth operations (each change
     applied to the weights as the learner applies a rule's), into the structure the diagnosis (docs/RESULTS.md, "Why
     the return falls with dimension") says the task needs, and freeze it:
 
@@ -202,9 +202,12 @@ def lay_lane_structure(
     extractor = model.policy.features_extractor
     basis, sarsa = extractor.basis, extractor.sarsa
     if not isinstance(basis, GrowingBasis) or basis.n_splits or basis.n_conjunctions:
+        grown = f" after {basis.n_splits} splits and {basis.n_conjunctions} conjunctions" if isinstance(
+            basis, GrowingBasis
+        ) else ""  # fmt: skip
         raise ValueError(
             f"lay_lane_structure needs an untrained MAWB model (a growing basis that has not grown), got "
-            f"{type(basis).__name__}; pass make_model(sweep('default', [dims])[0], seed)."
+            f"{type(basis).__name__}{grown}; pass a fresh make_model(sweep('default', [dims])[0], seed)."
         )
     n_lanes = basis.n_dims - 1
     top = lane_scale(n_lanes)
