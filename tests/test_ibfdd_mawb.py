@@ -235,15 +235,16 @@ def test_noise_under_both_actions_is_not_accepted() -> None:
 def test_tuning_free_mawb_starts_from_the_tensor_product_where_it_fits() -> None:
     """At scale 1 (4 order-2 B-splines per dimension, 3 active at a state) the tensor product fits where it has at
     most 100,000 functions and a state activates at most 1,000: CartPole's 4^4 = 256 (3^4 = 81 active), MountainCar's
-    4^2 and Acrobot's 4^6 = 4,096 (729 active) start there and grow by splits only, up to the same 100,000; Acrobot
+    4^2 and Acrobot's 4^6 = 4,096 (729 active; its default scale, :func:`tensor_start_scale`) start there and grow by
+    splits only, up to the same 100,000; Acrobot
     per action (3 x 729 = 2,187 active) and the 10-lane car at scale 0 (3^10 = 59,049, every function active) start
     from the atoms with candidates under the conjunction rule's 96 D budget; ``initial_basis`` given or the thesis'
     tolerances keep the atoms."""
     from sb3_mawb.adaptation.factory import MAX_TENSOR_START_ACTIVE, active_per_dimension, tensor_start_fits
 
-    cartpole = make_adaptive_basis(4, "mawb", n_actions=2)
+    cartpole = make_adaptive_basis(4, "mawb", n_actions=2, scale=1)
     assert (cartpole.n_basis, cartpole.n_candidates, cartpole.ibfdd, cartpole.max_basis_size) == (256, 0, None, 100_000)
-    assert make_adaptive_basis(2, "mawb", n_actions=3).n_basis == 16  # MountainCar: 4^2
+    assert make_adaptive_basis(2, "mawb", n_actions=3, scale=1).n_basis == 16  # MountainCar: 4^2
     acrobot = make_adaptive_basis(6, "mawb", n_actions=3)
     assert (acrobot.n_basis, acrobot.n_candidates, acrobot.max_basis_size) == (4096, 0, 100_000)
     per_action = make_adaptive_basis(6, "mawb", n_actions=3, per_action=True)
@@ -264,6 +265,41 @@ def test_tuning_free_mawb_starts_from_the_tensor_product_where_it_fits() -> None
     assert not tensor_start_fits(7, 4, 3, 1, 100_000)  # 3^7 = 2,187 active
     assert tensor_start_fits(9, 2, 3, 1, 100_000)  # 2^9 = 512 functions, all active
     assert not tensor_start_fits(9, 4, 1, 1, 100_000) and tensor_start_fits(9, 4, 1, 1, 262_144)  # Haar: 4^9 functions
+
+
+def test_tuning_free_start_is_one_scale_finer_where_it_has_at_most_16_functions_per_active_one() -> None:
+    """Order-2 B-splines have ``2^j + 2`` atoms per dimension at scale j, 3 of them active at a state, so the
+    scale-2 tensor product has ``(6 / 3)^D = 2^D`` functions per active one: 4 on 2 dimensions (36 functions), 16
+    on 4 (1,296, the fixed basis of the defaults benchmark): tuning-free AWR and MAWB start there; 64 on 6, so
+    Acrobot-v1 keeps scale 1 (4^6 = 4,096); on 10 the scale-1 tensor product (4^10 > 100,000) does not fit and MAWB
+    keeps the scale-1 atoms (10 x 4). Haar has ``2^j`` translates per dimension, one active at a state: ``4^D``
+    per active one at scale 2, so 1-D (4) and 2-D (16) go to scale 2 and 3-D (64) stays. One basis per action
+    counts its copies in the functions and in the active ones alike (3 x 1,296 against 3 x 81 on 4-D). A scale,
+    tiles or a start given, ``max_scale=1``, a smaller ``max_initial_functions``, or the thesis' tolerances keep
+    the default scale."""
+    from sb3_mawb.adaptation.factory import MAX_START_FUNCTIONS_PER_ACTIVE, tensor_start_scale
+
+    assert MAX_START_FUNCTIONS_PER_ACTIVE == 16
+    bspline, haar = get_family("bspline", 2), get_family("haar")
+    scales = [tensor_start_scale(d, bspline, 1, 1, 1, 7, 100_000) for d in (1, 2, 3, 4, 5, 6, 10)]
+    assert scales == [2, 2, 2, 2, 1, 1, 1]
+    assert [tensor_start_scale(d, haar, 1, 1, 1, 7, 100_000) for d in (1, 2, 3)] == [2, 2, 1]
+    assert tensor_start_scale(4, bspline, 1, 1, 1, 1, 100_000) == 1  # max_scale
+    assert tensor_start_scale(4, bspline, 1, 1, 1, 7, 1_295) == 1  # 6^4 = 1,296 functions do not fit
+    assert tensor_start_scale(4, bspline, 1, 1, 3, 7, 100_000) == 2  # 3 x 1,296 functions, 3 x 81 active
+    room = make_adaptive_basis(2, "mawb", n_actions=4)
+    assert (room.scale, room.n_basis, room.n_candidates, room.ibfdd, room.max_basis_size) == (2, 36, 0, None, 100_000)
+    for basis in ("mawb", "awr"):
+        assert make_adaptive_basis(4, basis, n_actions=2).n_basis == 1296
+        acrobot = make_adaptive_basis(6, basis, n_actions=3)
+        assert (acrobot.scale, acrobot.n_basis) == (1, 4096)
+        for given in (dict(scale=1), dict(max_scale=1), dict(max_initial_functions=1_000), dict(split_tolerance=0.5)):
+            assert make_adaptive_basis(4, basis, n_actions=2, **given).scale == 1, given
+    car = make_adaptive_basis(10, "mawb", n_actions=3)
+    assert (car.scale, car.n_basis, car.n_candidates) == (1, 40, 45 * 16)
+    assert make_adaptive_basis(4, "mawb", n_actions=2, initial_basis="atoms").scale == 1
+    tiles = make_adaptive_basis(2, "mawb", n_actions=4, family="tiles", n_tiles=4)
+    assert (tiles.scale, tiles.n_basis) == (0, 16)
 
 
 def test_tuning_free_split_budget_is_the_start_bound() -> None:

@@ -56,12 +56,15 @@ DEFAULT_MAX_CANDIDATES = 250_000
 #: action's basis): each is stored one at a time with its atom and its statistics (about 15 us and 1 kB a function),
 #: so this many build in about a second, far fewer than ``max_weights`` allows a fixed basis; about 100 MB, it is also
 #: the default growth budget of a tuning-free basis that only splits (at most one split per horizon of 100 steps,
-#: about 3 functions: 50,000 steps grew MountainCar-v0 from 16 to about 900, Acrobot-v1 from 4,096 to about 5,500)
+#: about 3 functions: 50,000 steps grew MountainCar-v0 from 36 to about 950, Acrobot-v1 from 4,096 to about 5,500)
 DEFAULT_MAX_INITIAL_FUNCTIONS = 100_000
 #: the most functions tuning-free MAWB's tensor start may have active at one state (over every action's basis,
 #: :func:`tensor_start_fits`): Acrobot-v1's 3^6 = 729 at scale 1 fit, 3^7 = 2,187 or the car's 3^10 at scale 0
 #: (every function active everywhere) do not
 MAX_TENSOR_START_ACTIVE = 1_000
+#: the most functions per function active at a state of the tuning-free tensor start one scale finer than the
+#: default (:func:`tensor_start_scale`): a state then updates at least 1/16 of the start
+MAX_START_FUNCTIONS_PER_ACTIVE = 16
 #: the default of every growth threshold, the same for every domain: a split relative to the running mean score, a
 #: confidence test on each conjunction candidate's evidence (:mod:`sb3_mawb.adaptation.auto`); a number is the
 #: thesis' tolerance on the measures of chapter 4
@@ -92,7 +95,10 @@ def make_adaptive_basis(
     :param n_actions: the number of actions.
     :param per_action: one growing basis per action (the thesis' form) or one shared by every action (default).
     :param kwargs: for the wavelet rules ``family`` (``"bspline"``, ``"haar"``, ``"tiles"`` = order-0 B-spline,
-        a Daubechies name), ``order`` (default 2 for B-splines), ``scale`` (default 1), ``variant``,
+        a Daubechies name), ``order`` (default 2 for B-splines), ``scale`` (default 1; tuning-free AWR and MAWB
+        given none of ``scale``, ``n_tiles`` and ``initial_basis`` start one scale finer where that tensor product
+        fits with at most 16 functions per active one, :func:`tensor_start_scale`: scale 2 on 1 to 4 dimensions
+        for order-2 B-splines), ``variant``,
         ``tail_energy``, ``split_tolerance`` (default ``"auto"``: the thesis' score relative to the running mean
         score, at most one split per horizon, :class:`~sb3_mawb.adaptation.auto.RelativeErrorRule`) and
         ``conjunction_tolerance`` (default ``"auto"``: a time-uniform confidence test on each candidate's evidence,
@@ -180,11 +186,14 @@ def make_adaptive_basis(
     )
     initial = kwargs.get("initial_basis", "tensor" if basis == "awr" else "atoms")
     base = family.base_resolution if base_resolution is None else base_resolution
+    unstated = not {"scale", "n_tiles", "initial_basis"} & set(kwargs)  # the user left the start to us
+    if basis in ("awr", "mawb") and split == AUTO and conj in (AUTO, None) and unstated:
+        scale = tensor_start_scale(n_dims, family, base, int(scale), owners, int(kwargs.get("max_scale", 7)),
+                                   min(limit, max_weights // n_actions))  # fmt: skip
     if basis == "mawb" and "initial_basis" not in kwargs and split == AUTO and conj == AUTO:
         per_dim, width = translation_count(family, base * 2 ** int(scale)), active_per_dimension(family)
         if tensor_start_fits(n_dims, per_dim, width, owners, limit):
             initial, conj = "tensor", None
-    unstated = not {"scale", "n_tiles", "initial_basis"} & set(kwargs)  # the user left the start to us
     if basis == "ibfdd" and conj == AUTO and max_basis_size is not None and unstated:
         scale = ibfdd_start_scale(
             n_dims, family, base, int(scale), owners, max_basis_size, int(kwargs.get("max_scale", 7)),
@@ -236,6 +245,42 @@ def tensor_start_fits(n_dims: int, per_dim: int, width: int, owners: int, max_in
     """
     active = owners * min(per_dim, width) ** n_dims
     return owners * per_dim**n_dims <= max_initial_functions and active <= MAX_TENSOR_START_ACTIVE
+
+
+def tensor_start_scale(
+    n_dims: int, family: Family, base: int, scale: int, owners: int, max_scale: int, max_initial_functions: int
+) -> int:
+    """The initial scale of tuning-free AWR and MAWB (splits only, from the full tensor product, section 5.4) when
+    the user names no ``scale``, ``n_tiles`` or ``initial_basis``: one finer than ``scale`` where the tensor product
+    there fits (:func:`tensor_start_fits`, ``max_scale`` allowing) and has at most
+    :data:`MAX_START_FUNCTIONS_PER_ACTIVE` functions per function active at a state, ``(n / width)^D <= 16`` for
+    ``n`` atoms per dimension of which ``width`` are active; ``scale`` otherwise.
+
+    For order-2 B-splines (``2^j + 2`` atoms per dimension at scale j, 3 active) that is scale 2 on 1 to 4
+    dimensions (``2^D`` functions per active one: 36 functions on 2, 1,296 on 4, the fixed basis of the defaults
+    benchmark) and scale 1 from 5 (``2^5 = 32`` per active one; Acrobot-v1's 6^6 = 46,656 would have 64). Chosen
+    on the defaults benchmark's choose half (docs/benchmarks/defaults.md, 50,000 steps): CartPole-v1 from scale 2
+    was 217.8 +- 12.1 at 5,000 steps against 202.2 +- 9.7 from scale 1 (10 seeds; Fourier order 3, the best fixed
+    basis there, 241.3 +- 7.1) and 499.7 +- 0.3 at 50,000; the Discontinuous Room -194.8 +- 136.7 at 5,000 against
+    -551.5 +- 182.2 (6 seeds); MountainCar-v0 -134.4 +- 3.8 at 50,000 against -124.8 +- 4.2 (6 seeds; every fixed
+    basis -141.2 or below). Acrobot-v1 from scale 2 cost 1.89 times the CPU of scale 1 (10,000 steps) and fell
+    behind (-149.7 at 50,000 against -83.4, seed 0); two scales finer (scale 3: 100 functions on 2 dimensions,
+    11 per active one) lost MountainCar-v0's first 5,000 steps (-199.4 +- 0.6 against -168.1 +- 13.7, 3 seeds),
+    and the finest scale that fits the start's bounds (scale 7, 16,900 functions) never left the valley.
+
+    :param n_dims: the state dimension ``D``.
+    :param family: the one-dimensional family.
+    :param base: its resolution at scale 0 (``n_tiles`` for tiles).
+    :param scale: the default initial scale.
+    :param owners: the growing bases (the actions, or 1 when shared).
+    :param max_scale: the finest scale allowed.
+    :param max_initial_functions: the most initial functions.
+    """
+    finer, width = scale + 1, active_per_dimension(family)
+    per_dim = translation_count(family, base * 2**finer)
+    fits = tensor_start_fits(n_dims, per_dim, width, owners, max_initial_functions)
+    sparse = (per_dim / min(per_dim, width)) ** n_dims <= MAX_START_FUNCTIONS_PER_ACTIVE
+    return finer if finer <= max_scale and fits and sparse else scale
 
 
 def ibfdd_start_scale(
