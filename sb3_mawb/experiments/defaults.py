@@ -118,6 +118,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "thesis": THESIS_SARSA,
     "gamma 1": dict(gamma=1.0),
     "gamma 0.99": dict(gamma=0.99),
+    "gamma 0.996": dict(gamma=0.996),
+    "gamma 0.998": dict(gamma=0.998),
     "epsilon 0.05": dict(exploration_rate=0.05),
     "decay 1k": dict(exploration_rate=EpsilonSchedule(1.0, 0.05, 1_000)),
     "decay 20k": dict(exploration_rate=EpsilonSchedule(1.0, 0.05, 20_000)),
