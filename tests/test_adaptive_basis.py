@@ -240,3 +240,54 @@ def test_per_action_basis_counts_functions_over_actions() -> None:
     assert per.n_basis_per_action().tolist() == [8, 8, 8] == shared.n_basis_per_action().tolist()
     per.ibfdd.add(candidate_of(per, 2))
     assert per.n_basis_per_action().tolist() == [8, 8, 9] and per.n_basis == 25
+
+
+def linked_lists(tiles, n_views: int) -> tuple[list[list[list[int]]], list[int]]:
+    """Per view and anchor atom, the tiles its linked list holds that the view's owner reads, by following ``next``
+    from ``head``; and each list's whole length."""
+    views: list[list[list[int]]] = [[] for _ in range(n_views)]
+    lengths = []
+    for a in range(tiles.head.shape[0]):
+        chain = []
+        t = int(tiles.head[a])
+        while t >= 0:
+            chain.append(t)
+            t = int(tiles.next[t])
+        lengths.append(len(chain))
+        for v in range(n_views):
+            views[v].append([t for t in chain if n_views == 1 or tiles.owner[t] < 0 or tiles.owner[t] == v])
+    return views, lengths
+
+
+@pytest.mark.parametrize("per_action", [True, False])
+def test_the_walk_arrays_are_the_anchor_lists_after_growth_and_removal(per_action: bool) -> None:
+    """``TileSet.walk`` lays out exactly what following the linked lists gives, in their order (the IBFDD walk and
+    its ties depend on it): on the candidates of a basis after conjunctions (each removes one candidate and adds its
+    partners one by one), shared tiles mixed into a per-action set, a removal with nothing added, and a restore."""
+    basis = grown_basis(2, n_dims=4, per_action=per_action)
+    ibfdd = basis.ibfdd
+    n_views = basis.n_actions if per_action else 1
+    for owner in basis.owners:
+        for pick in (0, 5, 11):
+            ibfdd.add(candidate_of(basis, owner, pick))
+    tiles = ibfdd.candidates
+    if per_action:  # shared tiles among owned ones: every view sees them, in list order
+        atoms = basis.initial_atoms
+        tiles.add_many(np.full(2, -1), np.asarray([tiles.canonical((atoms[0], atoms[-1], atoms[-5])),
+                                                  tiles.canonical((atoms[1], atoms[-2], atoms[-6]))]))  # fmt: skip
+    tiles.remove(int(tiles.live_ids()[3]))
+    for _ in range(2):
+        offsets, lengths, rows, values = tiles.walk(n_views)
+        views, expected_lengths = linked_lists(tiles, n_views)
+        n_heads = tiles.head.shape[0]
+        assert lengths.tolist() == expected_lengths and sum(expected_lengths) == tiles.n_alive
+        for v in range(n_views):
+            for a in range(n_heads):
+                part = slice(offsets[v * n_heads + a], offsets[v * n_heads + a + 1])
+                assert rows[part, 0].tolist() == views[v][a]
+                for row, value in zip(rows[part], values[part], strict=True):
+                    atoms = tiles.atoms_of(int(row[0]))
+                    assert row[1] == len(atoms) and tuple(row[2 : 2 + len(atoms)]) == atoms
+                    assert np.all(row[2 + len(atoms) :] == -1)
+                    assert tuple(value) == (tiles.omega[row[0]], tiles.mscale[row[0]])
+        tiles.set_state(tiles.get_state())

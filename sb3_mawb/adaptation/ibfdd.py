@@ -22,7 +22,7 @@ from sb3_mawb.bases.atoms import AtomQuery
 from sb3_mawb.bases.base import Growth, with_prefix, without_prefix
 from sb3_mawb.bases.growable import grown, restored
 from sb3_mawb.bases.growing import GrowingBasis
-from sb3_mawb.bases.tiles import ANCHOR, MSCALE, NEXT, OMEGA, OWNER, TileSet, tile_value
+from sb3_mawb.bases.tiles import ANCHOR, MSCALE, OWNER, TileSet, row_value, tile_value
 
 
 class IBFDD:
@@ -131,10 +131,12 @@ class IBFDD:
 
     def packed(self) -> tuple[tuple, tuple]:
         """The arrays and constants :func:`candidate_measures` takes (one tuple each, packed again only after the
-        candidates' arrays were reallocated: entering compiled code costs per argument)."""
-        if self._arrays is None:
-            c = self.candidates
-            self._arrays = (c.head, c.ints, c.pool, c.floats, self.stats, self.evidence, self.watched, self.ranks)
+        candidates changed or their arrays were reallocated: entering compiled code costs per argument), the
+        candidates' anchor lists as one owner's contiguous arrays (:meth:`TileSet.walk`)."""
+        c = self.candidates
+        walk = c.walk(self.basis.n_actions if self.basis.per_action else 1)
+        if self._arrays is None or self._arrays[0] is not walk[0]:
+            self._arrays = (*walk, c.ints, c.pool, c.floats, self.stats, self.evidence, self.watched, self.ranks)
             self._constants = (self.variant, self.decay, self.auto, self.rows_per_candidate)
         return self._arrays, self._constants
 
@@ -261,13 +263,16 @@ def candidate_measures(
     (``(-1, 0)`` if none); only the lists of the atoms ``a`` with ``(a + phase) % stride == 0`` are walked, and then
     the watched candidates not walked (:func:`~sb3_mawb.adaptation.auto.watch`) that are active and owned.
 
-    The candidates are found as :meth:`TileSet.collect` finds tiles (from each active atom's anchor list) and measured
-    as they are found, in that order: no buffer of active candidates, whose number reaches tens of thousands on the
-    99-lane car. ``arrays`` and ``constants`` are what :meth:`IBFDD.packed` returns."""
+    The candidates are found as :meth:`TileSet.collect` finds tiles (from each active atom's anchor list, here the
+    owner's share of it laid out by :meth:`TileSet.walk`) and measured as they are found, in that order: no buffer
+    of active candidates, whose number reaches tens of thousands on the 99-lane car. ``arrays`` and ``constants``
+    are what :meth:`IBFDD.packed` returns."""
     mark, value, act, state = query
-    head, t_ints, pool, t_floats, stats, evidence, watched, ranks = arrays
+    offsets, lengths, rows, values, t_ints, pool, t_floats, stats, evidence, watched, ranks = arrays
     variant, eps, auto, per = constants
     mine = action if per > 1 else 0  # the evidence row of this action within a candidate's rows
+    n_heads = lengths.shape[0]
+    view = action * n_heads if offsets.shape[0] > n_heads + 1 else 0  # this owner's lists (:meth:`TileSet.walk`)
     qid = state[0]
     best = -1
     best_abs = -1.0
@@ -276,29 +281,26 @@ def candidate_measures(
     walked = 0
     for j in range(state[1]):
         a = act[j]
-        if a >= head.shape[0] or (a + phase) % stride != 0:
+        if a >= n_heads or (a + phase) % stride != 0:
             continue
-        c = head[a]
-        while c >= 0:
-            walked += 1
-            o = t_ints[c, OWNER]
-            if o < 0 or o == action:
-                on, v = tile_value(c, t_ints, pool, mark, value, qid)
-                if on:
-                    phi = v * t_floats[c, MSCALE]
-                    if auto:  # the evidence decides; the relevance (the thesis' measure) is not kept
-                        e = c * per + mine
-                        best_ev, ev_score = consider(evidence, e, centred * phi, floor, confidence, best_ev, ev_score)
-                        rank = evidence_rank(evidence, e)
-                        if rank > ranks[-1]:
-                            watch(watched, ranks, e, rank)
-                    else:
-                        update_measure(stats, c, 0, delta * phi, eps)
-                        r = abs(read_measure(stats[c, 0], stats[c, 1], stats[c, 2], t_floats[c, OMEGA], variant, eps))
-                        if r > best_abs:
-                            best_abs = r
-                            best = c
-            c = t_ints[c, NEXT]
+        walked += lengths[a]
+        for k in range(offsets[view + a], offsets[view + a + 1]):  # owned by ``action`` or shared
+            c = rows[k, 0]
+            on, v = row_value(rows, k, mark, value, qid)
+            if on:
+                phi = v * values[k, 1]
+                if auto:  # the evidence decides; the relevance (the thesis' measure) is not kept
+                    e = c * per + mine
+                    best_ev, ev_score = consider(evidence, e, centred * phi, floor, confidence, best_ev, ev_score)
+                    rank = evidence_rank(evidence, e)
+                    if rank > ranks[-1]:
+                        watch(watched, ranks, e, rank)
+                else:
+                    update_measure(stats, c, 0, delta * phi, eps)
+                    r = abs(read_measure(stats[c, 0], stats[c, 1], stats[c, 2], values[k, 0], variant, eps))
+                    if r > best_abs:
+                        best_abs = r
+                        best = c
     if auto and stride > 1:  # with stride 1 every active candidate was walked above
         for w in range(watched.shape[0]):
             e = watched[w]

@@ -30,6 +30,18 @@ def tile_value(t, t_ints, pool, a_stamp, a_value, query_id):  # pragma: no cover
 
 
 @njit(cache=True)
+def row_value(rows, k, a_stamp, a_value, query_id):  # pragma: no cover - compiled
+    """:func:`tile_value` of the tile in row ``k`` of :func:`anchor_walk`'s ``rows``: the same test and product."""
+    v = 1.0
+    for p in range(2, 2 + rows[k, 1]):
+        b = rows[k, p]
+        if a_stamp[b] != query_id:
+            return False, 0.0
+        v *= a_value[b]
+    return True, v
+
+
+@njit(cache=True)
 def collect_tiles(act, n_act, a_stamp, a_value, query_id, head, t_ints, pool, idx, val, own):  # pragma: no cover
     """Tiles anchored at an active atom whose atoms are all active, with their values (products) and owners; return
     the count (only the first ``len(idx)`` are written). ``t_ints`` is :class:`TileSet`'s block of integer fields."""
@@ -51,6 +63,50 @@ def collect_tiles(act, n_act, a_stamp, a_value, query_id, head, t_ints, pool, id
     return n
 
 
+@njit(cache=True)
+def anchor_walk(t_ints, t_floats, pool, n, n_heads, n_views):  # pragma: no cover - compiled
+    """The anchor lists of tiles ``0..n-1`` as contiguous rows, for walking them without chasing ``next``: per view
+    ``v`` and anchor atom ``a``, rows ``offsets[v * n_heads + a]`` to ``offsets[v * n_heads + a + 1]`` are the live
+    tiles anchored at ``a`` that owner ``v`` reads (owner ``v`` or shared; every live tile with one view), in list
+    order, each ``(id, length, atoms...)`` in ``rows`` (padded with -1) and ``(omega, mscale)`` in ``values``; and
+    ``lengths[a]`` is the whole list's length (every owner).
+
+    A tile joins its anchor's list at the head (:meth:`TileSet.add`, :meth:`TileSet.add_many`) and ids only grow,
+    so each list runs in decreasing id: one pass over the ids in that order, counted first, places every tile."""
+    offsets = np.zeros(n_views * n_heads + 1, dtype=np.int64)
+    lengths = np.zeros(n_heads, dtype=np.int64)
+    width = 0
+    for t in range(n):
+        if t_ints[t, ALIVE]:
+            a = t_ints[t, ANCHOR]
+            lengths[a] += 1
+            width = max(width, t_ints[t, LENGTH])
+            o = t_ints[t, OWNER]
+            for v in range(n_views):
+                if n_views == 1 or o < 0 or o == v:
+                    offsets[v * n_heads + a + 1] += 1
+    for k in range(n_views * n_heads):
+        offsets[k + 1] += offsets[k]
+    rows = -np.ones((offsets[-1], 2 + width), dtype=np.int64)
+    values = np.empty((offsets[-1], 2))
+    fill = offsets[:-1].copy()
+    for t in range(n - 1, -1, -1):
+        if t_ints[t, ALIVE]:
+            a = t_ints[t, ANCHOR]
+            o = t_ints[t, OWNER]
+            for v in range(n_views):
+                if n_views == 1 or o < 0 or o == v:
+                    r = fill[v * n_heads + a]
+                    fill[v * n_heads + a] += 1
+                    rows[r, 0] = t
+                    rows[r, 1] = t_ints[t, LENGTH]
+                    for p in range(t_ints[t, LENGTH]):
+                        rows[r, 2 + p] = pool[t_ints[t, START] + p]
+                    values[r, 0] = t_floats[t, OMEGA]
+                    values[r, 1] = t_floats[t, MSCALE]
+    return offsets, lengths, rows, values
+
+
 class TileSet:
     """Products of atoms (one per dimension, sorted by dimension) with an owner, in flat arrays, indexed by an anchor
     atom.
@@ -62,6 +118,7 @@ class TileSet:
     its *anchor* (its finest-resolution atom) in a doubly linked list (``head`` per atom, ``next``/``prev`` per tile),
     so a state's active tiles are found from its active atoms alone (section 6.3) and insert/remove are O(1). Tile
     identity is ``(owner, *atoms)`` (a dict), so a tile is never stored twice for one owner. Ids are never reused.
+    :meth:`walk` gives the same lists as contiguous arrays per owner, rebuilt after a change (:attr:`version`).
 
     :param atoms: the atom table the tiles draw from (it may be shared by several tile sets).
     """
@@ -92,6 +149,9 @@ class TileSet:
         self.pool_n = 0
         self.head = -np.ones(16, dtype=np.int64)
         self._keys: dict[tuple[int, ...], int] = {}
+        #: bumped by every change of the tiles or their lists; :meth:`walk`'s arrays are of one version
+        self.version = 0
+        self._walk: tuple[int, int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] | None = None
 
     def _bind(self) -> None:
         """Point every field at its column of its block (again after a block was reallocated)."""
@@ -145,6 +205,7 @@ class TileSet:
         self._link(t)
         self._keys[key] = t
         self.n_alive += 1
+        self.version += 1
         return t
 
     def add_many(self, owners: np.ndarray, atoms: np.ndarray) -> np.ndarray:
@@ -203,6 +264,7 @@ class TileSet:
         self.n += n
         self.n_alive += n
         self._keys.update(new_keys)
+        self.version += 1
         return ids
 
     def _link(self, t: int) -> None:
@@ -231,6 +293,21 @@ class TileSet:
         key = (int(self.owner[t]), *self.atoms_of(t))
         del self._keys[key]
         self.n_alive -= 1
+        self.version += 1
+
+    def walk(self, n_views: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The anchor lists as :func:`anchor_walk` lays them out for ``n_views`` owners (1: every tile in one view),
+        built once per :attr:`version`. Walking a list here visits the tiles its linked list does, in its order,
+        reading consecutive rows that hold what a walk needs (atoms, ``omega``, ``mscale``): the loads no longer wait
+        on one another (a linked list's next tile is known only once the previous one was read) nor scatter over
+        three blocks, which on the 99-lane car's hundreds of thousands of candidates is where the walk's time went.
+
+        :param n_views: the owners the lists are split by (each also sees the shared tiles).
+        """
+        if self._walk is None or self._walk[:2] != (self.version, n_views):
+            arrays = anchor_walk(self.ints, self.floats, self.pool, self.n, self.head.shape[0], n_views)
+            self._walk = (self.version, n_views, arrays)
+        return self._walk[2]
 
     def collect(self, q: AtomQuery, idx: np.ndarray, val: np.ndarray, own: np.ndarray) -> int:
         """Ids, values and owners of the live tiles whose atoms are all active in ``q``; return the count (which
@@ -261,3 +338,4 @@ class TileSet:
         self.pool = restored(state["pool"], np.int64, self.pool_n)
         self.head = restored(state["head"], np.int64, 1, -1)
         self._keys = {(int(self.owner[t]), *self.atoms_of(t)): t for t in range(self.n) if self.alive[t]}
+        self.version += 1
