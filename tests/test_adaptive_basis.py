@@ -260,34 +260,51 @@ def linked_lists(tiles, n_views: int) -> tuple[list[list[list[int]]], list[int]]
 
 
 @pytest.mark.parametrize("per_action", [True, False])
-def test_the_walk_arrays_are_the_anchor_lists_after_growth_and_removal(per_action: bool) -> None:
+def test_the_walk_rows_are_the_anchor_lists_through_growth_and_removal(per_action: bool) -> None:
     """``TileSet.walk`` lays out exactly what following the linked lists gives, in their order (the IBFDD walk and
-    its ties depend on it): on the candidates of a basis after conjunctions (each removes one candidate and adds its
-    partners one by one), shared tiles mixed into a per-action set, a removal with nothing added, and a restore."""
+    its ties depend on it), updated in place or built again: on the candidates of a basis after each of nine
+    conjunctions (each removes one candidate and adds its partners one by one), shared tiles mixed into a per-action
+    set, more tiles on one anchor than its segment holds, a removal with nothing added, and a restore."""
     basis = grown_basis(2, n_dims=4, per_action=per_action)
-    ibfdd = basis.ibfdd
+    ibfdd, tiles = basis.ibfdd, basis.ibfdd.candidates
     n_views = basis.n_actions if per_action else 1
-    for owner in basis.owners:
-        for pick in (0, 5, 11):
-            ibfdd.add(candidate_of(basis, owner, pick))
-    tiles = ibfdd.candidates
-    if per_action:  # shared tiles among owned ones: every view sees them, in list order
-        atoms = basis.initial_atoms
-        tiles.add_many(np.full(2, -1), np.asarray([tiles.canonical((atoms[0], atoms[-1], atoms[-5])),
-                                                  tiles.canonical((atoms[1], atoms[-2], atoms[-6]))]))  # fmt: skip
-    tiles.remove(int(tiles.live_ids()[3]))
-    for _ in range(2):
-        offsets, lengths, rows, values = tiles.walk(n_views)
+    ways = []
+
+    def check() -> None:
+        before = None if tiles._walk is None else tiles._walk[1][3]
+        starts, counts, lengths, rows, values = tiles.walk(n_views)
+        ways.append("updated" if rows is before else "built")
         views, expected_lengths = linked_lists(tiles, n_views)
-        n_heads = tiles.head.shape[0]
-        assert lengths.tolist() == expected_lengths and sum(expected_lengths) == tiles.n_alive
+        n_heads = lengths.shape[0]
+        assert lengths.tolist() == expected_lengths[:n_heads] and sum(lengths) == tiles.n_alive
         for v in range(n_views):
             for a in range(n_heads):
-                part = slice(offsets[v * n_heads + a], offsets[v * n_heads + a + 1])
-                assert rows[part, 0].tolist() == views[v][a]
-                for row, value in zip(rows[part], values[part], strict=True):
+                g = v * n_heads + a
+                segment = slice(starts[g], starts[g] + counts[g])  # read from its end
+                assert rows[segment, 0][::-1].tolist() == views[v][a]
+                for row, value in zip(rows[segment], values[segment], strict=True):
                     atoms = tiles.atoms_of(int(row[0]))
                     assert row[1] == len(atoms) and tuple(row[2 : 2 + len(atoms)]) == atoms
                     assert np.all(row[2 + len(atoms) :] == -1)
                     assert tuple(value) == (tiles.omega[row[0]], tiles.mscale[row[0]])
-        tiles.set_state(tiles.get_state())
+
+    check()
+    for owner in basis.owners:
+        for pick in (0, 5, 11):
+            ibfdd.add(candidate_of(basis, owner, pick))
+            check()
+    if per_action:  # shared tiles among owned ones: every view sees them, in list order
+        atoms = basis.initial_atoms
+        tiles.add_many(np.full(2, -1), np.asarray([tiles.canonical((atoms[0], atoms[-1], atoms[-5])),
+                                                  tiles.canonical((atoms[1], atoms[-2], atoms[-6]))]))  # fmt: skip
+        check()
+    by_dim = [[a for a in basis.initial_atoms if basis.atoms.dim[a] == d] for d in range(4)]
+    for x in by_dim[0]:  # more tiles on one anchor than its segment has room for
+        for y in by_dim[1]:
+            tiles.add(basis.owners[-1], tiles.canonical((x, y, by_dim[2][0], by_dim[3][-1])))
+    check()
+    tiles.remove(int(tiles.live_ids()[3]))
+    check()
+    tiles.set_state(tiles.get_state())
+    check()
+    assert ways[0] == ways[-1] == "built" and {"updated", "built"} <= set(ways[1:-1])

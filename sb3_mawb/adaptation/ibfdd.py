@@ -135,7 +135,7 @@ class IBFDD:
         candidates' anchor lists as one owner's contiguous arrays (:meth:`TileSet.walk`)."""
         c = self.candidates
         walk = c.walk(self.basis.n_actions if self.basis.per_action else 1)
-        if self._arrays is None or self._arrays[0] is not walk[0]:
+        if self._arrays is None or self._arrays[0] is not walk[0]:  # built again, not updated in place
             self._arrays = (*walk, c.ints, c.pool, c.floats, self.stats, self.evidence, self.watched, self.ranks)
             self._constants = (self.variant, self.decay, self.auto, self.rows_per_candidate)
         return self._arrays, self._constants
@@ -268,11 +268,11 @@ def candidate_measures(
     of active candidates, whose number reaches tens of thousands on the 99-lane car. ``arrays`` and ``constants``
     are what :meth:`IBFDD.packed` returns."""
     mark, value, act, state = query
-    offsets, lengths, rows, values, t_ints, pool, t_floats, stats, evidence, watched, ranks = arrays
+    starts, counts, lengths, rows, values, t_ints, pool, t_floats, stats, evidence, watched, ranks = arrays
     variant, eps, auto, per = constants
     mine = action if per > 1 else 0  # the evidence row of this action within a candidate's rows
     n_heads = lengths.shape[0]
-    view = action * n_heads if offsets.shape[0] > n_heads + 1 else 0  # this owner's lists (:meth:`TileSet.walk`)
+    view = action * n_heads if counts.shape[0] > n_heads else 0  # this owner's lists (:meth:`TileSet.walk`)
     qid = state[0]
     best = -1
     best_abs = -1.0
@@ -284,7 +284,8 @@ def candidate_measures(
         if a >= n_heads or (a + phase) % stride != 0:
             continue
         walked += lengths[a]
-        for k in range(offsets[view + a], offsets[view + a + 1]):  # owned by ``action`` or shared
+        g = view + a
+        for k in range(starts[g] + counts[g] - 1, starts[g] - 1, -1):  # the list's order; owned by ``action`` or shared
             c = rows[k, 0]
             on, v = row_value(rows, k, mark, value, qid)
             if on:

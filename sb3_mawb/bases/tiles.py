@@ -64,16 +64,34 @@ def collect_tiles(act, n_act, a_stamp, a_value, query_id, head, t_ints, pool, id
 
 
 @njit(cache=True)
-def anchor_walk(t_ints, t_floats, pool, n, n_heads, n_views):  # pragma: no cover - compiled
-    """The anchor lists of tiles ``0..n-1`` as contiguous rows, for walking them without chasing ``next``: per view
-    ``v`` and anchor atom ``a``, rows ``offsets[v * n_heads + a]`` to ``offsets[v * n_heads + a + 1]`` are the live
-    tiles anchored at ``a`` that owner ``v`` reads (owner ``v`` or shared; every live tile with one view), in list
-    order, each ``(id, length, atoms...)`` in ``rows`` (padded with -1) and ``(omega, mscale)`` in ``values``; and
-    ``lengths[a]`` is the whole list's length (every owner).
+def reads(owner, view, n_views):  # pragma: no cover - compiled
+    """Whether the lists of ``view`` (one of ``n_views`` owners, or every owner when 1) hold a tile of ``owner``."""
+    return n_views == 1 or owner < 0 or owner == view
 
-    A tile joins its anchor's list at the head (:meth:`TileSet.add`, :meth:`TileSet.add_many`) and ids only grow,
-    so each list runs in decreasing id: one pass over the ids in that order, counted first, places every tile."""
-    offsets = np.zeros(n_views * n_heads + 1, dtype=np.int64)
+
+@njit(cache=True)
+def place(t, r, t_ints, t_floats, pool, rows, values):  # pragma: no cover - compiled
+    """Write tile ``t`` into row ``r`` of :func:`anchor_walk`'s ``rows`` and ``values``."""
+    rows[r, 0] = t
+    rows[r, 1] = t_ints[t, LENGTH]
+    for p in range(t_ints[t, LENGTH]):
+        rows[r, 2 + p] = pool[t_ints[t, START] + p]
+    values[r, 0] = t_floats[t, OMEGA]
+    values[r, 1] = t_floats[t, MSCALE]
+
+
+@njit(cache=True)
+def anchor_walk(t_ints, t_floats, pool, n, n_heads, n_views):  # pragma: no cover - compiled
+    """The anchor lists of tiles ``0..n-1`` as segments of contiguous rows, for walking them without chasing
+    ``next``: per view ``v`` and anchor atom ``a`` (segment ``g = v * n_heads + a``), rows ``starts[g]`` to
+    ``starts[g] + counts[g]`` hold the live tiles anchored at ``a`` that owner ``v`` reads (owner ``v`` or shared;
+    every live tile with one view) in increasing id, each ``(id, length, atoms...)`` in ``rows`` (padded with -1)
+    and ``(omega, mscale)`` in ``values``, with room up to ``starts[g + 1]`` for tiles added later
+    (:func:`walk_changes`); ``lengths[a]`` is the whole list's length (every owner).
+
+    A tile joins its anchor's linked list at the head (:meth:`TileSet.add`, :meth:`TileSet.add_many`) and ids only
+    grow, so each list runs in decreasing id: a segment read from its end is the list, in its order."""
+    counts = np.zeros(n_views * n_heads, dtype=np.int64)
     lengths = np.zeros(n_heads, dtype=np.int64)
     width = 0
     for t in range(n):
@@ -81,30 +99,57 @@ def anchor_walk(t_ints, t_floats, pool, n, n_heads, n_views):  # pragma: no cove
             a = t_ints[t, ANCHOR]
             lengths[a] += 1
             width = max(width, t_ints[t, LENGTH])
-            o = t_ints[t, OWNER]
             for v in range(n_views):
-                if n_views == 1 or o < 0 or o == v:
-                    offsets[v * n_heads + a + 1] += 1
-    for k in range(n_views * n_heads):
-        offsets[k + 1] += offsets[k]
-    rows = -np.ones((offsets[-1], 2 + width), dtype=np.int64)
-    values = np.empty((offsets[-1], 2))
-    fill = offsets[:-1].copy()
-    for t in range(n - 1, -1, -1):
+                if reads(t_ints[t, OWNER], v, n_views):
+                    counts[v * n_heads + a] += 1
+    starts = np.zeros(n_views * n_heads + 1, dtype=np.int64)
+    for g in range(n_views * n_heads):
+        starts[g + 1] = starts[g] + counts[g] + counts[g] // 4 + 4  # room for a quarter more
+    rows = -np.ones((starts[-1], 3 + width), dtype=np.int64)  # one atom to spare for longer tiles added later
+    values = np.zeros((starts[-1], 2))
+    counts[:] = 0
+    for t in range(n):
         if t_ints[t, ALIVE]:
-            a = t_ints[t, ANCHOR]
-            o = t_ints[t, OWNER]
             for v in range(n_views):
-                if n_views == 1 or o < 0 or o == v:
-                    r = fill[v * n_heads + a]
-                    fill[v * n_heads + a] += 1
-                    rows[r, 0] = t
-                    rows[r, 1] = t_ints[t, LENGTH]
-                    for p in range(t_ints[t, LENGTH]):
-                        rows[r, 2 + p] = pool[t_ints[t, START] + p]
-                    values[r, 0] = t_floats[t, OMEGA]
-                    values[r, 1] = t_floats[t, MSCALE]
-    return offsets, lengths, rows, values
+                if reads(t_ints[t, OWNER], v, n_views):
+                    g = v * n_heads + t_ints[t, ANCHOR]
+                    place(t, starts[g] + counts[g], t_ints, t_floats, pool, rows, values)
+                    counts[g] += 1
+    return starts, counts, lengths, rows, values
+
+
+@njit(cache=True)
+def walk_changes(changes, t_ints, t_floats, pool, starts, counts, lengths, rows, values):  # pragma: no cover
+    """Apply tiles added (``t``) and removed (``-t - 1``), in the order of ``changes``, to the segments of
+    :func:`anchor_walk` in place; False (the arrays partly updated) where a tile does not fit (its segment is full,
+    its anchor or length beyond the arrays'): then they are built again."""
+    n_heads = lengths.shape[0]
+    n_views = counts.shape[0] // n_heads
+    for change in changes:
+        t = change if change >= 0 else -change - 1
+        a = t_ints[t, ANCHOR]
+        if a >= n_heads or t_ints[t, LENGTH] > rows.shape[1] - 2:
+            return False
+        lengths[a] += 1 if change >= 0 else -1
+        for v in range(n_views):
+            if not reads(t_ints[t, OWNER], v, n_views):
+                continue
+            g = v * n_heads + a
+            end = starts[g] + counts[g]
+            if change >= 0:  # the largest id so far: the segment's end
+                if end == starts[g + 1]:
+                    return False
+                place(t, end, t_ints, t_floats, pool, rows, values)
+                counts[g] += 1
+            else:
+                r = starts[g]
+                while rows[r, 0] != t:
+                    r += 1
+                for q in range(r, end - 1):  # the rows after it move up one, in order
+                    rows[q] = rows[q + 1]
+                    values[q] = values[q + 1]
+                counts[g] -= 1
+    return True
 
 
 class TileSet:
@@ -118,7 +163,7 @@ class TileSet:
     its *anchor* (its finest-resolution atom) in a doubly linked list (``head`` per atom, ``next``/``prev`` per tile),
     so a state's active tiles are found from its active atoms alone (section 6.3) and insert/remove are O(1). Tile
     identity is ``(owner, *atoms)`` (a dict), so a tile is never stored twice for one owner. Ids are never reused.
-    :meth:`walk` gives the same lists as contiguous arrays per owner, rebuilt after a change (:attr:`version`).
+    :meth:`walk` gives the same lists as contiguous rows per owner, kept up to date as tiles come and go.
 
     :param atoms: the atom table the tiles draw from (it may be shared by several tile sets).
     """
@@ -149,9 +194,9 @@ class TileSet:
         self.pool_n = 0
         self.head = -np.ones(16, dtype=np.int64)
         self._keys: dict[tuple[int, ...], int] = {}
-        #: bumped by every change of the tiles or their lists; :meth:`walk`'s arrays are of one version
-        self.version = 0
-        self._walk: tuple[int, int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] | None = None
+        #: :meth:`walk`'s views and arrays once built, and the tiles added (``t``) and removed (``-t - 1``) since
+        self._walk: tuple[int, tuple[np.ndarray, ...]] | None = None
+        self._changes: list[int] = []
 
     def _bind(self) -> None:
         """Point every field at its column of its block (again after a block was reallocated)."""
@@ -205,7 +250,7 @@ class TileSet:
         self._link(t)
         self._keys[key] = t
         self.n_alive += 1
-        self.version += 1
+        self._changed([t])
         return t
 
     def add_many(self, owners: np.ndarray, atoms: np.ndarray) -> np.ndarray:
@@ -264,7 +309,7 @@ class TileSet:
         self.n += n
         self.n_alive += n
         self._keys.update(new_keys)
-        self.version += 1
+        self._changed(ids.tolist())
         return ids
 
     def _link(self, t: int) -> None:
@@ -293,21 +338,34 @@ class TileSet:
         key = (int(self.owner[t]), *self.atoms_of(t))
         del self._keys[key]
         self.n_alive -= 1
-        self.version += 1
+        self._changed([-t - 1])
 
-    def walk(self, n_views: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The anchor lists as :func:`anchor_walk` lays them out for ``n_views`` owners (1: every tile in one view),
-        built once per :attr:`version`. Walking a list here visits the tiles its linked list does, in its order,
+    def _changed(self, changes: list[int]) -> None:
+        """Note tiles added (``t``) or removed (``-t - 1``) for :meth:`walk` (once it was asked for); past an eighth
+        of the tiles, it is built again instead."""
+        if self._walk is not None:
+            self._changes += changes
+            if len(self._changes) > self.n // 8 + 64:
+                self._walk, self._changes = None, []
+
+    def walk(self, n_views: int) -> tuple[np.ndarray, ...]:
+        """The anchor lists as :func:`anchor_walk` lays them out for ``n_views`` owners (1: every tile in one view):
+        ``(starts, counts, lengths, rows, values)``, built once and then updated in place as tiles are added and
+        removed (:func:`walk_changes`). Walking a list here visits the tiles its linked list does, in its order,
         reading consecutive rows that hold what a walk needs (atoms, ``omega``, ``mscale``): the loads no longer wait
         on one another (a linked list's next tile is known only once the previous one was read) nor scatter over
         three blocks, which on the 99-lane car's hundreds of thousands of candidates is where the walk's time went.
 
         :param n_views: the owners the lists are split by (each also sees the shared tiles).
         """
-        if self._walk is None or self._walk[:2] != (self.version, n_views):
-            arrays = anchor_walk(self.ints, self.floats, self.pool, self.n, self.head.shape[0], n_views)
-            self._walk = (self.version, n_views, arrays)
-        return self._walk[2]
+        if self._walk is not None and self._walk[0] == n_views and self._changes:
+            changes = np.asarray(self._changes, dtype=np.int64)
+            if not walk_changes(changes, self.ints, self.floats, self.pool, *self._walk[1]):
+                self._walk = None
+        if self._walk is None or self._walk[0] != n_views:
+            self._walk = (n_views, anchor_walk(self.ints, self.floats, self.pool, self.n, self.head.shape[0], n_views))
+        self._changes = []
+        return self._walk[1]
 
     def collect(self, q: AtomQuery, idx: np.ndarray, val: np.ndarray, own: np.ndarray) -> int:
         """Ids, values and owners of the live tiles whose atoms are all active in ``q``; return the count (which
@@ -338,4 +396,4 @@ class TileSet:
         self.pool = restored(state["pool"], np.int64, self.pool_n)
         self.head = restored(state["head"], np.int64, 1, -1)
         self._keys = {(int(self.owner[t]), *self.atoms_of(t)): t for t in range(self.n) if self.alive[t]}
-        self.version += 1
+        self._walk, self._changes = None, []
