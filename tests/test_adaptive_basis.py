@@ -264,16 +264,18 @@ def test_the_walk_rows_are_the_anchor_lists_through_growth_and_removal(per_actio
     """``TileSet.walk`` lays out exactly what following the linked lists gives, in their order (the IBFDD walk and
     its ties depend on it), updated in place or built again: on the candidates of a basis after each of nine
     conjunctions (each removes one candidate and adds its partners one by one), shared tiles mixed into a per-action
-    set, more tiles on one anchor than its segment holds, a removal with nothing added, and a restore."""
+    set, more tiles on one anchor than its segment holds (it moves to more room), tiles longer than the rows, a
+    removal with nothing added, and a restore."""
     basis = grown_basis(2, n_dims=4, per_action=per_action)
     ibfdd, tiles = basis.ibfdd, basis.ibfdd.candidates
     n_views = basis.n_actions if per_action else 1
     ways = []
 
     def check() -> None:
-        before = None if tiles._walk is None else tiles._walk[1][3]
-        starts, counts, lengths, rows, values = tiles.walk(n_views)
-        ways.append("updated" if rows is before else "built")
+        before = None if tiles._walk is None else tiles._walk[1][0]
+        starts, counts, rooms, lengths, rows, values = tiles.walk(n_views)
+        ways.append("updated" if starts is before else "built")
+        assert np.all(counts <= rooms)
         views, expected_lengths = linked_lists(tiles, n_views)
         n_heads = lengths.shape[0]
         assert lengths.tolist() == expected_lengths[:n_heads] and sum(lengths) == tiles.n_alive
@@ -299,10 +301,17 @@ def test_the_walk_rows_are_the_anchor_lists_through_growth_and_removal(per_actio
                                                   tiles.canonical((atoms[1], atoms[-2], atoms[-6]))]))  # fmt: skip
         check()
     by_dim = [[a for a in basis.initial_atoms if basis.atoms.dim[a] == d] for d in range(4)]
-    for x in by_dim[0]:  # more tiles on one anchor than its segment has room for
-        for y in by_dim[1]:
-            tiles.add(basis.owners[-1], tiles.canonical((x, y, by_dim[2][0], by_dim[3][-1])))
-    check()
+    owner, anchor = basis.owners[-1], by_dim[3][-1]
+    segment = (owner if per_action else 0) * tiles.head.shape[0] + anchor
+    room = tiles.walk(n_views)[2][segment]
+    for extra in ((), (by_dim[2][0],)):  # more tiles on one anchor than its segment has room for, then longer ones
+        for x in by_dim[0]:
+            for y in by_dim[1]:
+                key = tiles.canonical((x, y, *extra, anchor))
+                if tiles.find(owner, key) < 0:
+                    tiles.add(owner, key)
+        check()
+    assert ways[-2:] == ["updated", "built"] and tiles.walk(n_views)[2][segment] > room
     tiles.remove(int(tiles.live_ids()[3]))
     check()
     tiles.set_state(tiles.get_state())

@@ -135,7 +135,7 @@ class IBFDD:
         candidates' anchor lists as one owner's contiguous arrays (:meth:`TileSet.walk`)."""
         c = self.candidates
         walk = c.walk(self.basis.n_actions if self.basis.per_action else 1)
-        if self._arrays is None or self._arrays[0] is not walk[0]:  # built again, not updated in place
+        if self._arrays is None or any(x is not y for x, y in zip(walk, self._arrays, strict=False)):  # reallocated
             self._arrays = (*walk, c.ints, c.pool, c.floats, self.stats, self.evidence, self.watched, self.ranks)
             self._constants = (self.variant, self.decay, self.auto, self.rows_per_candidate)
         return self._arrays, self._constants
@@ -268,7 +268,7 @@ def candidate_measures(
     of active candidates, whose number reaches tens of thousands on the 99-lane car. ``arrays`` and ``constants``
     are what :meth:`IBFDD.packed` returns."""
     mark, value, act, state = query
-    starts, counts, lengths, rows, values, t_ints, pool, t_floats, stats, evidence, watched, ranks = arrays
+    starts, counts, _, lengths, rows, values, t_ints, pool, t_floats, stats, evidence, watched, ranks = arrays
     variant, eps, auto, per = constants
     mine = action if per > 1 else 0  # the evidence row of this action within a candidate's rows
     n_heads = lengths.shape[0]

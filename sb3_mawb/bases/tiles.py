@@ -86,8 +86,8 @@ def anchor_walk(t_ints, t_floats, pool, n, n_heads, n_views):  # pragma: no cove
     ``next``: per view ``v`` and anchor atom ``a`` (segment ``g = v * n_heads + a``), rows ``starts[g]`` to
     ``starts[g] + counts[g]`` hold the live tiles anchored at ``a`` that owner ``v`` reads (owner ``v`` or shared;
     every live tile with one view) in increasing id, each ``(id, length, atoms...)`` in ``rows`` (padded with -1)
-    and ``(omega, mscale)`` in ``values``, with room up to ``starts[g + 1]`` for tiles added later
-    (:func:`walk_changes`); ``lengths[a]`` is the whole list's length (every owner).
+    and ``(omega, mscale)`` in ``values``, with room for ``rooms[g]`` rows in all (:func:`walk_changes` adds to
+    it); ``lengths[a]`` is the whole list's length (every owner). Returns those arrays and the rows used.
 
     A tile joins its anchor's linked list at the head (:meth:`TileSet.add`, :meth:`TileSet.add_many`) and ids only
     grow, so each list runs in decreasing id: a segment read from its end is the list, in its order."""
@@ -102,11 +102,13 @@ def anchor_walk(t_ints, t_floats, pool, n, n_heads, n_views):  # pragma: no cove
             for v in range(n_views):
                 if reads(t_ints[t, OWNER], v, n_views):
                     counts[v * n_heads + a] += 1
-    starts = np.zeros(n_views * n_heads + 1, dtype=np.int64)
-    for g in range(n_views * n_heads):
-        starts[g + 1] = starts[g] + counts[g] + counts[g] // 4 + 4  # room for a quarter more
-    rows = -np.ones((starts[-1], 3 + width), dtype=np.int64)  # one atom to spare for longer tiles added later
-    values = np.zeros((starts[-1], 2))
+    rooms = counts + counts // 4 + 4  # room for a quarter more
+    starts = np.zeros(n_views * n_heads, dtype=np.int64)
+    for g in range(1, n_views * n_heads):
+        starts[g] = starts[g - 1] + rooms[g - 1]
+    used = starts[-1] + rooms[-1]
+    rows = -np.ones((used, 3 + width), dtype=np.int64)  # one atom to spare for longer tiles added later
+    values = np.zeros((used, 2))
     counts[:] = 0
     for t in range(n):
         if t_ints[t, ALIVE]:
@@ -115,30 +117,38 @@ def anchor_walk(t_ints, t_floats, pool, n, n_heads, n_views):  # pragma: no cove
                     g = v * n_heads + t_ints[t, ANCHOR]
                     place(t, starts[g] + counts[g], t_ints, t_floats, pool, rows, values)
                     counts[g] += 1
-    return starts, counts, lengths, rows, values
+    return (starts, counts, rooms, lengths, rows, values), used
 
 
 @njit(cache=True)
-def walk_changes(changes, t_ints, t_floats, pool, starts, counts, lengths, rows, values):  # pragma: no cover
-    """Apply tiles added (``t``) and removed (``-t - 1``), in the order of ``changes``, to the segments of
-    :func:`anchor_walk` in place; False (the arrays partly updated) where a tile does not fit (its segment is full,
-    its anchor or length beyond the arrays'): then they are built again."""
+def walk_changes(
+    changes, first, t_ints, t_floats, pool, starts, counts, rooms, lengths, rows, values
+):  # pragma: no cover - compiled
+    """Apply tiles added (``t``) and removed (``-t - 1``), in the order of ``changes`` from ``first`` on, to the
+    segments of :func:`anchor_walk` in place. Returns ``(len(changes), -1)`` when all were applied, else the index of
+    the first change not applied and the segment it found full (then moved to more room and resumed), or -1 if the
+    tile's anchor or length is beyond the arrays' (then they are built again)."""
     n_heads = lengths.shape[0]
     n_views = counts.shape[0] // n_heads
-    for change in changes:
+    for i in range(first, changes.shape[0]):
+        change = changes[i]
         t = change if change >= 0 else -change - 1
         a = t_ints[t, ANCHOR]
+        owner = t_ints[t, OWNER]
         if a >= n_heads or t_ints[t, LENGTH] > rows.shape[1] - 2:
-            return False
+            return i, -1
+        if change >= 0:
+            for v in range(n_views):
+                g = v * n_heads + a
+                if reads(owner, v, n_views) and counts[g] == rooms[g]:
+                    return i, g
         lengths[a] += 1 if change >= 0 else -1
         for v in range(n_views):
-            if not reads(t_ints[t, OWNER], v, n_views):
+            if not reads(owner, v, n_views):
                 continue
             g = v * n_heads + a
             end = starts[g] + counts[g]
             if change >= 0:  # the largest id so far: the segment's end
-                if end == starts[g + 1]:
-                    return False
                 place(t, end, t_ints, t_floats, pool, rows, values)
                 counts[g] += 1
             else:
@@ -149,7 +159,7 @@ def walk_changes(changes, t_ints, t_floats, pool, starts, counts, lengths, rows,
                     rows[q] = rows[q + 1]
                     values[q] = values[q + 1]
                 counts[g] -= 1
-    return True
+    return changes.shape[0], -1
 
 
 class TileSet:
@@ -194,8 +204,9 @@ class TileSet:
         self.pool_n = 0
         self.head = -np.ones(16, dtype=np.int64)
         self._keys: dict[tuple[int, ...], int] = {}
-        #: :meth:`walk`'s views and arrays once built, and the tiles added (``t``) and removed (``-t - 1``) since
-        self._walk: tuple[int, tuple[np.ndarray, ...]] | None = None
+        #: :meth:`walk`'s views, arrays, rows used and rows used when last built; the tiles added (``t``) and
+        #: removed (``-t - 1``) since it was last asked for
+        self._walk: tuple[int, tuple[np.ndarray, ...], int, int] | None = None
         self._changes: list[int] = []
 
     def _bind(self) -> None:
@@ -350,22 +361,44 @@ class TileSet:
 
     def walk(self, n_views: int) -> tuple[np.ndarray, ...]:
         """The anchor lists as :func:`anchor_walk` lays them out for ``n_views`` owners (1: every tile in one view):
-        ``(starts, counts, lengths, rows, values)``, built once and then updated in place as tiles are added and
-        removed (:func:`walk_changes`). Walking a list here visits the tiles its linked list does, in its order,
-        reading consecutive rows that hold what a walk needs (atoms, ``omega``, ``mscale``): the loads no longer wait
-        on one another (a linked list's next tile is known only once the previous one was read) nor scatter over
-        three blocks, which on the 99-lane car's hundreds of thousands of candidates is where the walk's time went.
+        ``(starts, counts, rooms, lengths, rows, values)``, built once and then updated in place as tiles are added
+        and removed (:func:`walk_changes`); a full segment moves to the end of the rows with twice the room, and
+        the rows are built again once they take twice the room they took when built. Walking a list here visits the
+        tiles its linked list does, in its order, reading consecutive rows that hold what a walk needs (atoms,
+        ``omega``, ``mscale``): the loads no longer wait on one another (a linked list's next tile is known only
+        once the previous one was read) nor scatter over three blocks, which on the 99-lane car's hundreds of
+        thousands of candidates is where the walk's time went.
 
         :param n_views: the owners the lists are split by (each also sees the shared tiles).
         """
         if self._walk is not None and self._walk[0] == n_views and self._changes:
-            changes = np.asarray(self._changes, dtype=np.int64)
-            if not walk_changes(changes, self.ints, self.floats, self.pool, *self._walk[1]):
-                self._walk = None
+            self._apply_changes(np.asarray(self._changes, dtype=np.int64))
         if self._walk is None or self._walk[0] != n_views:
-            self._walk = (n_views, anchor_walk(self.ints, self.floats, self.pool, self.n, self.head.shape[0], n_views))
+            arrays, used = anchor_walk(self.ints, self.floats, self.pool, self.n, self.head.shape[0], n_views)
+            self._walk = (n_views, arrays, int(used), int(used))
         self._changes = []
         return self._walk[1]
+
+    def _apply_changes(self, changes: np.ndarray) -> None:
+        """Bring :meth:`walk`'s arrays up to date with ``changes`` (or drop them to be built again)."""
+        assert self._walk is not None
+        n_views, arrays, used, built = self._walk
+        starts, counts, rooms, lengths, rows, values = arrays
+        done = 0
+        while done < changes.shape[0]:
+            done, full = walk_changes(changes, done, self.ints, self.floats, self.pool, *arrays)
+            if done == changes.shape[0]:
+                break
+            if full < 0 or used > 2 * built:
+                self._walk = None  # a longer tile or a new anchor, or as much space left behind as built: again
+                return
+            begin, room = starts[full], 2 * rooms[full]
+            rows, values = grown(rows, used + room, -1), grown(values, used + room, 0.0)
+            rows[used : used + counts[full]] = rows[begin : begin + counts[full]]
+            values[used : used + counts[full]] = values[begin : begin + counts[full]]
+            starts[full], rooms[full], used = used, room, used + room
+            arrays = (starts, counts, rooms, lengths, rows, values)
+        self._walk = (n_views, arrays, used, built)
 
     def collect(self, q: AtomQuery, idx: np.ndarray, val: np.ndarray, own: np.ndarray) -> int:
         """Ids, values and owners of the live tiles whose atoms are all active in ``q``; return the count (which
