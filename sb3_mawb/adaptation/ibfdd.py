@@ -92,7 +92,10 @@ class IBFDD:
         self.watched = -np.ones(WATCHED_CANDIDATES, dtype=np.int64)
         self.ranks = np.zeros(WATCHED_CANDIDATES + 1)
         self._add_initial_candidates()
+        #: the owners whose candidates :meth:`TileSet.walk` lays out apart (one: a shared basis)
+        self.n_views = basis.n_actions if basis.per_action else 1
         self._arrays: tuple | None = None
+        self._walked: tuple | None = None
 
     def _add_initial_candidates(self) -> None:
         """Every pair of initial atoms on different dimensions, for each owner, in the order of a loop over owners,
@@ -134,8 +137,9 @@ class IBFDD:
         candidates changed or their arrays were reallocated: entering compiled code costs per argument), the
         candidates' anchor lists as one owner's contiguous arrays (:meth:`TileSet.walk`)."""
         c = self.candidates
-        walk = c.walk(self.basis.n_actions if self.basis.per_action else 1)
-        if self._arrays is None or any(x is not y for x, y in zip(walk, self._arrays, strict=False)):  # reallocated
+        walk = c.walk(self.n_views)
+        if self._arrays is None or walk is not self._walked:  # a new tuple: some of the walk's arrays are new
+            self._walked = walk
             self._arrays = (*walk, c.ints, c.pool, c.floats, self.stats, self.evidence, self.watched, self.ranks)
             self._constants = (self.variant, self.decay, self.auto, self.rows_per_candidate)
         return self._arrays, self._constants

@@ -370,8 +370,11 @@ class TileSet:
         thousands of candidates is where the walk's time went.
 
         :param n_views: the owners the lists are split by (each also sees the shared tiles).
+        :return: the same tuple until one of its arrays is replaced (the caller packs it again only then).
         """
-        if self._walk is not None and self._walk[0] == n_views and self._changes:
+        if self._walk is not None and self._walk[0] == n_views:
+            if not self._changes:
+                return self._walk[1]
             self._apply_changes(np.asarray(self._changes, dtype=np.int64))
         if self._walk is None or self._walk[0] != n_views:
             arrays, used = anchor_walk(self.ints, self.floats, self.pool, self.n, self.head.shape[0], n_views)
