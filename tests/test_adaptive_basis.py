@@ -240,3 +240,80 @@ def test_per_action_basis_counts_functions_over_actions() -> None:
     assert per.n_basis_per_action().tolist() == [8, 8, 8] == shared.n_basis_per_action().tolist()
     per.ibfdd.add(candidate_of(per, 2))
     assert per.n_basis_per_action().tolist() == [8, 8, 9] and per.n_basis == 25
+
+
+def linked_lists(tiles, n_views: int) -> tuple[list[list[list[int]]], list[int]]:
+    """Per view and anchor atom, the tiles its linked list holds that the view's owner reads, by following ``next``
+    from ``head``; and each list's whole length."""
+    views: list[list[list[int]]] = [[] for _ in range(n_views)]
+    lengths = []
+    for a in range(tiles.head.shape[0]):
+        chain = []
+        t = int(tiles.head[a])
+        while t >= 0:
+            chain.append(t)
+            t = int(tiles.next[t])
+        lengths.append(len(chain))
+        for v in range(n_views):
+            views[v].append([t for t in chain if n_views == 1 or tiles.owner[t] < 0 or tiles.owner[t] == v])
+    return views, lengths
+
+
+@pytest.mark.parametrize("per_action", [True, False])
+def test_the_walk_rows_are_the_anchor_lists_through_growth_and_removal(per_action: bool) -> None:
+    """``TileSet.walk`` lays out exactly what following the linked lists gives, in their order (the IBFDD walk and
+    its ties depend on it), updated in place or built again: on the candidates of a basis after each of nine
+    conjunctions (each removes one candidate and adds its partners one by one), shared tiles mixed into a per-action
+    set, more tiles on one anchor than its segment holds (it moves to more room), tiles longer than the rows, a
+    removal with nothing added, and a restore."""
+    basis = grown_basis(2, n_dims=4, per_action=per_action)
+    ibfdd, tiles = basis.ibfdd, basis.ibfdd.candidates
+    n_views = basis.n_actions if per_action else 1
+    ways = []
+
+    def check() -> None:
+        before = None if tiles._walk is None else tiles._walk[1][0]
+        starts, counts, rooms, lengths, rows, values = tiles.walk(n_views)
+        ways.append("updated" if starts is before else "built")
+        assert np.all(counts <= rooms)
+        views, expected_lengths = linked_lists(tiles, n_views)
+        n_heads = lengths.shape[0]
+        assert lengths.tolist() == expected_lengths[:n_heads] and sum(lengths) == tiles.n_alive
+        for v in range(n_views):
+            for a in range(n_heads):
+                g = v * n_heads + a
+                segment = slice(starts[g], starts[g] + counts[g])  # read from its end
+                assert rows[segment, 0][::-1].tolist() == views[v][a]
+                for row, value in zip(rows[segment], values[segment], strict=True):
+                    atoms = tiles.atoms_of(int(row[0]))
+                    assert row[1] == len(atoms) and tuple(row[2 : 2 + len(atoms)]) == atoms
+                    assert np.all(row[2 + len(atoms) :] == -1)
+                    assert tuple(value) == (tiles.omega[row[0]], tiles.mscale[row[0]])
+
+    check()
+    for owner in basis.owners:
+        for pick in (0, 5, 11):
+            ibfdd.add(candidate_of(basis, owner, pick))
+            check()
+    if per_action:  # shared tiles among owned ones: every view sees them, in list order
+        atoms = basis.initial_atoms
+        tiles.add_many(np.full(2, -1), np.asarray([tiles.canonical((atoms[0], atoms[-1], atoms[-5])),
+                                                  tiles.canonical((atoms[1], atoms[-2], atoms[-6]))]))  # fmt: skip
+        check()
+    by_dim = [[a for a in basis.initial_atoms if basis.atoms.dim[a] == d] for d in range(4)]
+    owner, anchor = basis.owners[-1], by_dim[3][-1]
+    segment = (owner if per_action else 0) * tiles.head.shape[0] + anchor
+    room = tiles.walk(n_views)[2][segment]
+    for extra in ((), (by_dim[2][0],)):  # more tiles on one anchor than its segment has room for, then longer ones
+        for x in by_dim[0]:
+            for y in by_dim[1]:
+                key = tiles.canonical((x, y, *extra, anchor))
+                if tiles.find(owner, key) < 0:
+                    tiles.add(owner, key)
+        check()
+    assert ways[-2:] == ["updated", "built"] and tiles.walk(n_views)[2][segment] > room
+    tiles.remove(int(tiles.live_ids()[3]))
+    check()
+    tiles.set_state(tiles.get_state())
+    check()
+    assert ways[0] == ways[-1] == "built" and {"updated", "built"} <= set(ways[1:-1])

@@ -30,6 +30,18 @@ def tile_value(t, t_ints, pool, a_stamp, a_value, query_id):  # pragma: no cover
 
 
 @njit(cache=True)
+def row_value(rows, k, a_stamp, a_value, query_id):  # pragma: no cover - compiled
+    """:func:`tile_value` of the tile in row ``k`` of :func:`anchor_walk`'s ``rows``: the same test and product."""
+    v = 1.0
+    for p in range(2, 2 + rows[k, 1]):
+        b = rows[k, p]
+        if a_stamp[b] != query_id:
+            return False, 0.0
+        v *= a_value[b]
+    return True, v
+
+
+@njit(cache=True)
 def collect_tiles(act, n_act, a_stamp, a_value, query_id, head, t_ints, pool, idx, val, own):  # pragma: no cover
     """Tiles anchored at an active atom whose atoms are all active, with their values (products) and owners; return
     the count (only the first ``len(idx)`` are written). ``t_ints`` is :class:`TileSet`'s block of integer fields."""
@@ -51,6 +63,105 @@ def collect_tiles(act, n_act, a_stamp, a_value, query_id, head, t_ints, pool, id
     return n
 
 
+@njit(cache=True)
+def reads(owner, view, n_views):  # pragma: no cover - compiled
+    """Whether the lists of ``view`` (one of ``n_views`` owners, or every owner when 1) hold a tile of ``owner``."""
+    return n_views == 1 or owner < 0 or owner == view
+
+
+@njit(cache=True)
+def place(t, r, t_ints, t_floats, pool, rows, values):  # pragma: no cover - compiled
+    """Write tile ``t`` into row ``r`` of :func:`anchor_walk`'s ``rows`` and ``values``."""
+    rows[r, 0] = t
+    rows[r, 1] = t_ints[t, LENGTH]
+    for p in range(t_ints[t, LENGTH]):
+        rows[r, 2 + p] = pool[t_ints[t, START] + p]
+    values[r, 0] = t_floats[t, OMEGA]
+    values[r, 1] = t_floats[t, MSCALE]
+
+
+@njit(cache=True)
+def anchor_walk(t_ints, t_floats, pool, n, n_heads, n_views):  # pragma: no cover - compiled
+    """The anchor lists of tiles ``0..n-1`` as segments of contiguous rows, for walking them without chasing
+    ``next``: per view ``v`` and anchor atom ``a`` (segment ``g = v * n_heads + a``), rows ``starts[g]`` to
+    ``starts[g] + counts[g]`` hold the live tiles anchored at ``a`` that owner ``v`` reads (owner ``v`` or shared;
+    every live tile with one view) in increasing id, each ``(id, length, atoms...)`` in ``rows`` (padded with -1)
+    and ``(omega, mscale)`` in ``values``, with room for ``rooms[g]`` rows in all (:func:`walk_changes` adds to
+    it); ``lengths[a]`` is the whole list's length (every owner). Returns those arrays and the rows used.
+
+    A tile joins its anchor's linked list at the head (:meth:`TileSet.add`, :meth:`TileSet.add_many`) and ids only
+    grow, so each list runs in decreasing id: a segment read from its end is the list, in its order."""
+    counts = np.zeros(n_views * n_heads, dtype=np.int64)
+    lengths = np.zeros(n_heads, dtype=np.int64)
+    width = 0
+    for t in range(n):
+        if t_ints[t, ALIVE]:
+            a = t_ints[t, ANCHOR]
+            lengths[a] += 1
+            width = max(width, t_ints[t, LENGTH])
+            for v in range(n_views):
+                if reads(t_ints[t, OWNER], v, n_views):
+                    counts[v * n_heads + a] += 1
+    rooms = counts + counts // 4 + 4  # room for a quarter more
+    starts = np.zeros(n_views * n_heads, dtype=np.int64)
+    for g in range(1, n_views * n_heads):
+        starts[g] = starts[g - 1] + rooms[g - 1]
+    used = starts[-1] + rooms[-1]
+    rows = -np.ones((used, 3 + width), dtype=np.int64)  # one atom to spare for longer tiles added later
+    values = np.zeros((used, 2))
+    counts[:] = 0
+    for t in range(n):
+        if t_ints[t, ALIVE]:
+            for v in range(n_views):
+                if reads(t_ints[t, OWNER], v, n_views):
+                    g = v * n_heads + t_ints[t, ANCHOR]
+                    place(t, starts[g] + counts[g], t_ints, t_floats, pool, rows, values)
+                    counts[g] += 1
+    return (starts, counts, rooms, lengths, rows, values), used
+
+
+@njit(cache=True)
+def walk_changes(
+    changes, first, t_ints, t_floats, pool, starts, counts, rooms, lengths, rows, values
+):  # pragma: no cover - compiled
+    """Apply tiles added (``t``) and removed (``-t - 1``), in the order of ``changes`` from ``first`` on, to the
+    segments of :func:`anchor_walk` in place. Returns ``(len(changes), -1)`` when all were applied, else the index of
+    the first change not applied and the segment it found full (then moved to more room and resumed), or -1 if the
+    tile's anchor or length is beyond the arrays' (then they are built again)."""
+    n_heads = lengths.shape[0]
+    n_views = counts.shape[0] // n_heads
+    for i in range(first, changes.shape[0]):
+        change = changes[i]
+        t = change if change >= 0 else -change - 1
+        a = t_ints[t, ANCHOR]
+        owner = t_ints[t, OWNER]
+        if a >= n_heads or t_ints[t, LENGTH] > rows.shape[1] - 2:
+            return i, -1
+        if change >= 0:
+            for v in range(n_views):
+                g = v * n_heads + a
+                if reads(owner, v, n_views) and counts[g] == rooms[g]:
+                    return i, g
+        lengths[a] += 1 if change >= 0 else -1
+        for v in range(n_views):
+            if not reads(owner, v, n_views):
+                continue
+            g = v * n_heads + a
+            end = starts[g] + counts[g]
+            if change >= 0:  # the largest id so far: the segment's end
+                place(t, end, t_ints, t_floats, pool, rows, values)
+                counts[g] += 1
+            else:
+                r = starts[g]
+                while rows[r, 0] != t:
+                    r += 1
+                for q in range(r, end - 1):  # the rows after it move up one, in order
+                    rows[q] = rows[q + 1]
+                    values[q] = values[q + 1]
+                counts[g] -= 1
+    return changes.shape[0], -1
+
+
 class TileSet:
     """Products of atoms (one per dimension, sorted by dimension) with an owner, in flat arrays, indexed by an anchor
     atom.
@@ -62,6 +173,7 @@ class TileSet:
     its *anchor* (its finest-resolution atom) in a doubly linked list (``head`` per atom, ``next``/``prev`` per tile),
     so a state's active tiles are found from its active atoms alone (section 6.3) and insert/remove are O(1). Tile
     identity is ``(owner, *atoms)`` (a dict), so a tile is never stored twice for one owner. Ids are never reused.
+    :meth:`walk` gives the same lists as contiguous rows per owner, kept up to date as tiles come and go.
 
     :param atoms: the atom table the tiles draw from (it may be shared by several tile sets).
     """
@@ -92,6 +204,10 @@ class TileSet:
         self.pool_n = 0
         self.head = -np.ones(16, dtype=np.int64)
         self._keys: dict[tuple[int, ...], int] = {}
+        #: :meth:`walk`'s views, arrays, rows used and rows used when last built; the tiles added (``t``) and
+        #: removed (``-t - 1``) since it was last asked for
+        self._walk: tuple[int, tuple[np.ndarray, ...], int, int] | None = None
+        self._changes: list[int] = []
 
     def _bind(self) -> None:
         """Point every field at its column of its block (again after a block was reallocated)."""
@@ -145,6 +261,7 @@ class TileSet:
         self._link(t)
         self._keys[key] = t
         self.n_alive += 1
+        self._changed([t])
         return t
 
     def add_many(self, owners: np.ndarray, atoms: np.ndarray) -> np.ndarray:
@@ -203,6 +320,7 @@ class TileSet:
         self.n += n
         self.n_alive += n
         self._keys.update(new_keys)
+        self._changed(ids.tolist())
         return ids
 
     def _link(self, t: int) -> None:
@@ -231,6 +349,59 @@ class TileSet:
         key = (int(self.owner[t]), *self.atoms_of(t))
         del self._keys[key]
         self.n_alive -= 1
+        self._changed([-t - 1])
+
+    def _changed(self, changes: list[int]) -> None:
+        """Note tiles added (``t``) or removed (``-t - 1``) for :meth:`walk` (once it was asked for); past an eighth
+        of the tiles, it is built again instead."""
+        if self._walk is not None:
+            self._changes += changes
+            if len(self._changes) > self.n // 8 + 64:
+                self._walk, self._changes = None, []
+
+    def walk(self, n_views: int) -> tuple[np.ndarray, ...]:
+        """The anchor lists as :func:`anchor_walk` lays them out for ``n_views`` owners (1: every tile in one view):
+        ``(starts, counts, rooms, lengths, rows, values)``, built once and then updated in place as tiles are added
+        and removed (:func:`walk_changes`); a full segment moves to the end of the rows with twice the room, and
+        the rows are built again once they take twice the room they took when built. Walking a list here visits the
+        tiles its linked list does, in its order, reading consecutive rows that hold what a walk needs (atoms,
+        ``omega``, ``mscale``): the loads no longer wait on one another (a linked list's next tile is known only
+        once the previous one was read) nor scatter over three blocks, which on the 99-lane car's hundreds of
+        thousands of candidates is where the walk's time went.
+
+        :param n_views: the owners the lists are split by (each also sees the shared tiles).
+        :return: the same tuple until one of its arrays is replaced (the caller packs it again only then).
+        """
+        if self._walk is not None and self._walk[0] == n_views:
+            if not self._changes:
+                return self._walk[1]
+            self._apply_changes(np.asarray(self._changes, dtype=np.int64))
+        if self._walk is None or self._walk[0] != n_views:
+            arrays, used = anchor_walk(self.ints, self.floats, self.pool, self.n, self.head.shape[0], n_views)
+            self._walk = (n_views, arrays, int(used), int(used))
+        self._changes = []
+        return self._walk[1]
+
+    def _apply_changes(self, changes: np.ndarray) -> None:
+        """Bring :meth:`walk`'s arrays up to date with ``changes`` (or drop them to be built again)."""
+        assert self._walk is not None
+        n_views, arrays, used, built = self._walk
+        starts, counts, rooms, lengths, rows, values = arrays
+        done = 0
+        while done < changes.shape[0]:
+            done, full = walk_changes(changes, done, self.ints, self.floats, self.pool, *arrays)
+            if done == changes.shape[0]:
+                break
+            if full < 0 or used > 2 * built:
+                self._walk = None  # a longer tile or a new anchor, or as much space left behind as built: again
+                return
+            begin, room = starts[full], 2 * rooms[full]
+            rows, values = grown(rows, used + room, -1), grown(values, used + room, 0.0)
+            rows[used : used + counts[full]] = rows[begin : begin + counts[full]]
+            values[used : used + counts[full]] = values[begin : begin + counts[full]]
+            starts[full], rooms[full], used = used, room, used + room
+            arrays = (starts, counts, rooms, lengths, rows, values)
+        self._walk = (n_views, arrays, used, built)
 
     def collect(self, q: AtomQuery, idx: np.ndarray, val: np.ndarray, own: np.ndarray) -> int:
         """Ids, values and owners of the live tiles whose atoms are all active in ``q``; return the count (which
@@ -261,3 +432,4 @@ class TileSet:
         self.pool = restored(state["pool"], np.int64, self.pool_n)
         self.head = restored(state["head"], np.int64, 1, -1)
         self._keys = {(int(self.owner[t]), *self.atoms_of(t)): t for t in range(self.n) if self.alive[t]}
+        self._walk, self._changes = None, []
