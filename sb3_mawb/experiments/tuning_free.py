@@ -115,13 +115,14 @@ HAND_SET: dict[tuple[str, int], list[Ref]] = {
     ("NLaneCar-v0", 2): [("MAWB s2 (car)", -206.5, 45.1, 588), ("IBFDD s2 (car)", -381.9, 45.6, 270)],
 }  # fmt: skip
 #: chapter 7 in the thesis mode (one basis per action, tuned tolerances; docs/RESULTS.md "Chapter 7", its first
-#: section: 30 runs on Mountain Car, the Room, Acrobot4D-v0 and 3D Mountain Car, 10 on Pinball's published map)
+#: section: 30 runs on Mountain Car, the Room, Acrobot4D-v0 and 3D Mountain Car; on Pinball's published map 30 from
+#: scale 1, 10 from scale 2)
 for (_domain, _scale), _refs in {
     ("Acrobot4D-v0", 1): [("MAWB s1", -184.8, 15.6, 4981), ("IBFDD s1", -175.7, 19.9, 192)],
     ("DiscontinuousRoom-v0", 1): [("MAWB s1", -439.6, 83.0, 195), ("IBFDD s1", -1000.0, 0.0, 43)],
     ("MountainCar-v0", 1): [("MAWB s1", -165.3, 3.5, 78), ("IBFDD s1", -177.1, 4.0, 32)],
     ("MountainCar3D-v0", 1): [("MAWB s1", -363.0, 11.0, 10553), ("IBFDD s1", -529.4, 155.2, 519)],
-    ("Pinball-v0", 1): [("MAWB s1", 8701.6, 167.5, 8112), ("IBFDD s1", 5153.3, 813.8, 262)],
+    ("Pinball-v0", 1): [("MAWB s1", 8356.2, 146.8, 7482), ("IBFDD s1", 5287.3, 432.5, 307)],
     ("Acrobot4D-v0", 2): [("MAWB s2", -131.7, 6.3, 3488), ("IBFDD s2", -118.6, 5.8, 522)],
     ("DiscontinuousRoom-v0", 2): [("MAWB s2", -292.7, 67.3, 130), ("IBFDD s2", -856.8, 59.4, 67)],
     ("MountainCar-v0", 2): [("MAWB s2", -153.1, 2.5, 71), ("IBFDD s2", -151.6, 1.9, 64)],
