@@ -115,8 +115,7 @@ HAND_SET: dict[tuple[str, int], list[Ref]] = {
     ("NLaneCar-v0", 2): [("MAWB s2 (car)", -206.5, 45.1, 588), ("IBFDD s2 (car)", -381.9, 45.6, 270)],
 }  # fmt: skip
 #: chapter 7 in the thesis mode (one basis per action, tuned tolerances; docs/RESULTS.md "Chapter 7", its first
-#: section: 30 runs on Mountain Car, the Room, Acrobot4D-v0 and 3D Mountain Car; on Pinball's published map 30 from
-#: scale 1, 10 from scale 2)
+#: section: 30 runs on Mountain Car, the Room, Acrobot4D-v0, 3D Mountain Car and Pinball's published map)
 for (_domain, _scale), _refs in {
     ("Acrobot4D-v0", 1): [("MAWB s1", -184.8, 15.6, 4981), ("IBFDD s1", -175.7, 19.9, 192)],
     ("DiscontinuousRoom-v0", 1): [("MAWB s1", -439.6, 83.0, 195), ("IBFDD s1", -1000.0, 0.0, 43)],
@@ -127,7 +126,7 @@ for (_domain, _scale), _refs in {
     ("DiscontinuousRoom-v0", 2): [("MAWB s2", -292.7, 67.3, 130), ("IBFDD s2", -856.8, 59.4, 67)],
     ("MountainCar-v0", 2): [("MAWB s2", -153.1, 2.5, 71), ("IBFDD s2", -151.6, 1.9, 64)],
     ("MountainCar3D-v0", 2): [("MAWB s2", -297.8, 10.6, 3535), ("IBFDD s2", -377.8, 20.7, 1198)],
-    ("Pinball-v0", 2): [("MAWB s2", 8776.4, 172.8, 6687), ("IBFDD s2", 8705.6, 208.4, 1459)],
+    ("Pinball-v0", 2): [("MAWB s2", 8610.2, 136.7, 6557), ("IBFDD s2", 7877.6, 632.6, 1475)],
 }.items():
     HAND_SET[_domain, _scale] += [(f"{label} (ch7 thesis mode)", m, se, n) for label, m, se, n in _refs]
 #: the fixed order-2 B-spline basis of the same scale, docs/RESULTS.md section "Chapter 5: AWR", thesis mode (a fixed
