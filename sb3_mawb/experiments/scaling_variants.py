@@ -145,6 +145,14 @@ def references(dims: Sequence[int], episodes: int = 3) -> Iterator[dict[str, Any
             yield dict(dims=d, policy=name, ret=float(np.mean([r["ret"] for r in rows])))
 
 
+def greedy_policy(model: AdaptiveLinearSarsa) -> Policy:
+    """``model``'s greedy action as a :data:`Policy` for :func:`~sb3_mawb.experiments.scaling.drive`.
+
+    :param model: the trained model.
+    """
+    return lambda obs, env: int(model.predict(obs, deterministic=True)[0])
+
+
 def diagnose(dims: Sequence[int], seeds: Sequence[int] = (100, 101)) -> Iterator[dict[str, Any]]:
     """Train the sweep's configuration (run 0) at every width and drive its greedy policy once per seed.
 
@@ -152,12 +160,8 @@ def diagnose(dims: Sequence[int], seeds: Sequence[int] = (100, 101)) -> Iterator
     """
     for d in dims:
         model, _ = train("sweep", d, 0)
-
-        def greedy(obs: np.ndarray, env: gym.Env, m: AdaptiveLinearSarsa = model) -> int:
-            return int(m.predict(obs, deterministic=True)[0])
-
         for seed in seeds:
-            row = drive(d - 1, greedy, seed)
+            row = drive(d - 1, greedy_policy(model), seed)
             yield dict(dims=d, seed=seed, **row)
 
 
@@ -260,12 +264,8 @@ def hand_basis_run(dims: int, run: int, distance_atoms: bool = True, mode: str =
     built = lay_lane_structure(model, distance_atoms=distance_atoms)
     recorder = EpisodeRecorder()
     learn_episodes(model, config.protocol.episodes, [recorder])
-
-    def greedy(obs: np.ndarray, env: gym.Env) -> int:
-        return int(model.predict(obs, deterministic=True)[0])
-
     returns = [float(row[1]) for row in recorder.rows]
     return dict(
         mode=mode, basis=HAND_BASES[0 if distance_atoms else 1], dims=dims, run=run, returns=returns,
-        final=returns[-1], alpha=float(model.alpha), greedy=drive(dims - 1, greedy, 1000 + run), **built,
+        final=returns[-1], alpha=float(model.alpha), greedy=drive(dims - 1, greedy_policy(model), 1000 + run), **built,
     )  # fmt: skip
