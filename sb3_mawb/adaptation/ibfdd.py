@@ -256,6 +256,24 @@ class IBFDD:
         self._arrays = None
 
 
+#: active candidates whose samples the walk of :func:`candidate_measures` collects before adding them to the evidence
+FOUND_CHUNK = 512
+
+
+@njit(cache=True)
+def consider_found(evidence, found, samples, m, floor, confidence, watched, ranks, best, score):  # pragma: no cover
+    """:func:`~sb3_mawb.adaptation.auto.consider` the samples ``samples[:m]`` of the evidence rows ``found[:m]`` in
+    that order, keeping each row whose rank passes the watch's (:func:`~sb3_mawb.adaptation.auto.watch`); return the
+    updated ``(best, score)``."""
+    for i in range(m):
+        e = found[i]
+        best, score = consider(evidence, e, samples[i], floor, confidence, best, score)
+        rank = evidence_rank(evidence, e)
+        if rank > ranks[-1]:
+            watch(watched, ranks, e, rank)
+    return best, score
+
+
 @njit(cache=True)
 def candidate_measures(
     query, action, delta, centred, confidence, stride, phase, arrays, constants
@@ -268,9 +286,13 @@ def candidate_measures(
     the watched candidates not walked (:func:`~sb3_mawb.adaptation.auto.watch`) that are active and owned.
 
     The candidates are found as :meth:`TileSet.collect` finds tiles (from each active atom's anchor list, here the
-    owner's share of it laid out by :meth:`TileSet.walk`) and measured as they are found, in that order: no buffer
-    of active candidates, whose number reaches tens of thousands on the 99-lane car. ``arrays`` and ``constants``
-    are what :meth:`IBFDD.packed` returns."""
+    owner's share of it laid out by :meth:`TileSet.walk`) and measured in that order: the relevance as each is
+    found, with no buffer of active candidates, whose number reaches tens of thousands on the 99-lane car; the
+    evidence :data:`FOUND_CHUNK` candidates at a time (:func:`consider_found`), since each candidate's evidence
+    sits at a scattered row (ids about 200 apart along a list) and a loop that does only those updates keeps many
+    of their cache misses in flight at once (0.6-0.7x the time of measuring each as found on the 99-lane car,
+    where 98 % of the walked candidates are active). ``arrays`` and ``constants`` are what :meth:`IBFDD.packed`
+    returns."""
     mark, value, act, state = query
     starts, counts, _, lengths, rows, values, t_ints, pool, t_floats, stats, evidence, watched, ranks = arrays
     variant, eps, auto, per = constants
@@ -283,6 +305,9 @@ def candidate_measures(
     best_ev, ev_score = -1, 0.0
     floor = screen_floor(confidence)
     walked = 0
+    found = np.empty(FOUND_CHUNK if auto else 0, dtype=np.int64)
+    samples = np.empty(found.shape[0])
+    m = 0
     for j in range(state[1]):
         a = act[j]
         if a >= n_heads or (a + phase) % stride != 0:
@@ -295,17 +320,23 @@ def candidate_measures(
             if on:
                 phi = v * values[k, 1]
                 if auto:  # the evidence decides; the relevance (the thesis' measure) is not kept
-                    e = c * per + mine
-                    best_ev, ev_score = consider(evidence, e, centred * phi, floor, confidence, best_ev, ev_score)
-                    rank = evidence_rank(evidence, e)
-                    if rank > ranks[-1]:
-                        watch(watched, ranks, e, rank)
+                    found[m] = c * per + mine
+                    samples[m] = centred * phi
+                    m += 1
+                    if m == FOUND_CHUNK:
+                        best_ev, ev_score = consider_found(
+                            evidence, found, samples, m, floor, confidence, watched, ranks, best_ev, ev_score
+                        )
+                        m = 0
                 else:
                     update_measure(stats, c, 0, delta * phi, eps)
                     r = abs(read_measure(stats[c, 0], stats[c, 1], stats[c, 2], values[k, 0], variant, eps))
                     if r > best_abs:
                         best_abs = r
                         best = c
+    best_ev, ev_score = consider_found(
+        evidence, found, samples, m, floor, confidence, watched, ranks, best_ev, ev_score
+    )  # the last chunk
     if auto and stride > 1:  # with stride 1 every active candidate was walked above
         for w in range(watched.shape[0]):
             e = watched[w]
