@@ -95,7 +95,7 @@ class AdaptationSchedule(BaseCallback):
         if self.basis is None or self.frozen:
             return True
         self.timesteps += 1
-        self.episodes += int(np.sum(self.locals.get("dones", [False])))
+        self.episodes += int(np.count_nonzero(self.locals.get("dones", [False])))
         self._check()
         return True
 
