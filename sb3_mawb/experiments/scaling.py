@@ -15,8 +15,12 @@ from sb3_mawb.envs.car import IDLE, scripted_action
 from sb3_mawb.experiments.grids import Config, grid
 from sb3_mawb.experiments.runner import make_model, task_seed
 from sb3_mawb.experiments.throughput import bare_rate, clock
-from sb3_mawb.experiments.training import learn_episodes
+from sb3_mawb.experiments.training import episode_cap, learn_episodes
 
+#: timings of the environment alone in each timed run, one before the learner and the rest after it: the learner's
+#: seconds are divided by the environment's at the median of their rates (a single timing after the learner moved
+#: the ratio by a third from one run of the same code to the next)
+ENV_TIMINGS = 3
 #: the two forms of the sweep: the thesis' (one basis per action, the car's tuned tolerances) and the defaults
 MODES = {"thesis": "scaling", "default": "scaling_tuning_free"}
 #: a reference driver: ``(observation, env) -> action``
@@ -72,10 +76,11 @@ def drive(n_lanes: int, policy: Driver, seed: int) -> dict[str, float]:
 def timed_run(mode: str, config: Config, index: int) -> dict[str, Any]:
     """Run ``index`` of one width of ``mode``'s sweep, measured: the learner's CPU seconds for its episodes
     (adapting throughout, the compiled kernels loaded before the timed part), the environment alone for as many steps
-    just after it (:func:`~sb3_mawb.experiments.throughput.bare_rate`, the same process and the same clock), the
-    process' peak resident memory, the final basis size and candidates, and the return of every episode. Both sides
-    are timed in CPU seconds of the process (:data:`~sb3_mawb.experiments.throughput.clock`): on a shared machine wall
-    time moves with the load, and a ratio of wall time to CPU time measures the load, not the learner.
+    (:func:`~sb3_mawb.experiments.throughput.bare_rate` in the same process and on the same clock, :data:`ENV_TIMINGS`
+    times around the learner, at their median rate; each timing in ``env_timings``), the process' peak resident
+    memory, the final basis size and candidates, and the return of every episode. Both sides are timed in CPU seconds
+    of the process (:data:`~sb3_mawb.experiments.throughput.clock`): on a shared machine wall time moves with the
+    load, and a ratio of wall time to CPU time measures the load, not the learner.
 
     :param mode: a key of :data:`MODES` (the two modes' configurations share their labels).
     :param config: one width of :func:`sweep` of ``mode``.
@@ -85,13 +90,17 @@ def timed_run(mode: str, config: Config, index: int) -> dict[str, Any]:
 
     warm = make_model(config, 0)
     warm.learn(200)
+    n_lanes = int(config.protocol.env_kwargs["n_lanes"])
+    bound = config.protocol.episodes * episode_cap(warm)
+    rates = [bare_rate("NLaneCar-v0", bound, index, n_lanes=n_lanes)]
     start = clock()
     model = make_model(config, task_seed(config, index))
     recorder = EpisodeRecorder()
     schedule = AdaptationSchedule(n_episodes=config.protocol.adaptive_episodes)
     learn_episodes(model, config.protocol.episodes, [schedule, recorder])
     seconds = clock() - start
-    n_lanes = int(config.protocol.env_kwargs["n_lanes"])
+    steps = int(model.num_timesteps)
+    rates += [bare_rate("NLaneCar-v0", steps, index, n_lanes=n_lanes) for _ in range(ENV_TIMINGS - 1)]
     basis = model.policy.features_extractor.basis
     return {
         "mode": mode,
@@ -99,12 +108,13 @@ def timed_run(mode: str, config: Config, index: int) -> dict[str, Any]:
         "run": index,
         "dims": n_lanes + 1,
         "seconds": seconds,
-        "env_seconds": model.num_timesteps / bare_rate("NLaneCar-v0", model.num_timesteps, index, n_lanes=n_lanes),
+        "env_seconds": steps / float(np.median(rates)),
+        "env_timings": [steps / rate for rate in rates],
         "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "n_basis": int(basis.n_basis),
         "n_candidates": int(basis.sizes().get("n_candidates", 0)),
         "returns": [float(row[1]) for row in recorder.rows],
-        "steps": int(model.num_timesteps),
+        "steps": steps,
     }
 
 
