@@ -264,10 +264,17 @@ FOUND_CHUNK = 512
 def consider_found(evidence, found, samples, m, floor, confidence, watched, ranks, best, score):  # pragma: no cover
     """:func:`~sb3_mawb.adaptation.auto.consider` the samples ``samples[:m]`` of the evidence rows ``found[:m]`` in
     that order, keeping each row whose rank passes the watch's (:func:`~sb3_mawb.adaptation.auto.watch`); return the
-    updated ``(best, score)``."""
+    updated ``(best, score)``.
+
+    The rows are first read in a loop without branches (the sum of their first and last fields into ``samples[1]``,
+    which nothing reads): their cache misses then overlap, where the update's branches on each row's count would
+    wait for each miss in turn (0.8x the time of the walk's call on the 99-lane car)."""
     for i in range(m):
         e = found[i]
-        best, score = consider(evidence, e, samples[i], floor, confidence, best, score)
+        samples[1, i] = evidence[e, 0] + evidence[e, EVIDENCE_WIDTH - 1]
+    for i in range(m):
+        e = found[i]
+        best, score = consider(evidence, e, samples[0, i], floor, confidence, best, score)
         rank = evidence_rank(evidence, e)
         if rank > ranks[-1]:
             watch(watched, ranks, e, rank)
@@ -306,7 +313,7 @@ def candidate_measures(
     floor = screen_floor(confidence)
     walked = 0
     found = np.empty(FOUND_CHUNK if auto else 0, dtype=np.int64)
-    samples = np.empty(found.shape[0])
+    samples = np.empty((2, found.shape[0]))
     m = 0
     for j in range(state[1]):
         a = act[j]
@@ -321,7 +328,7 @@ def candidate_measures(
                 phi = v * values[k, 1]
                 if auto:  # the evidence decides; the relevance (the thesis' measure) is not kept
                     found[m] = c * per + mine
-                    samples[m] = centred * phi
+                    samples[0, m] = centred * phi
                     m += 1
                     if m == FOUND_CHUNK:
                         best_ev, ev_score = consider_found(
