@@ -7,6 +7,8 @@ import pytest
 from helpers import detection_bound
 
 from sb3_mawb.adaptation import RuleBasis, make_adaptive_basis, read_measure
+from sb3_mawb.adaptation.auto import DEFAULT_CONFIDENCE, consider, evidence_rank, screen_floor, watch
+from sb3_mawb.adaptation.ibfdd import FOUND_CHUNK, candidate_measures
 from sb3_mawb.wavelets import get_family
 
 
@@ -386,3 +388,45 @@ def test_tuning_free_mawb_on_a_small_state_space_is_awr() -> None:
         assert model.basis.n_splits > 0
         weights.append(model.extractor.weights.copy())
     np.testing.assert_array_equal(weights[0], weights[1])
+
+
+def test_evidence_measured_in_chunks_equals_each_candidate_as_found() -> None:
+    """With the tuning-free tolerance the walk adds its active candidates' evidence ``FOUND_CHUNK`` at a time; that
+    gives the evidence, the watched candidates and their ranks of adding each candidate as the anchor lists give it
+    (``TileSet.collect``'s order), exactly. 40-D order-2 start, per-action evidence (3 actions): 6,500-7,000 of the
+    7,020 candidates active at each state, so 12-13 full chunks and a partial one; 60 states near one point, three
+    in four of them with action 1 and the rest with action 2, so that candidates pass ``MIN_SAMPLES`` and the watch
+    fills."""
+    basis = make_adaptive_basis(40, "mawb", n_actions=3, per_action=False, order=2, scale=0)
+    rule = basis.ibfdd
+    assert rule.auto and rule.rows_per_candidate == 3
+    arrays, constants = rule.packed()
+    evidence, watched, ranks = arrays[10], arrays[11], arrays[12]
+    mine_evidence, mine_watched, mine_ranks = evidence.copy(), watched.copy(), ranks.copy()
+    cand = np.empty(rule.n_candidates, dtype=np.int64)
+    vals, owns = np.empty(rule.n_candidates), np.empty(rule.n_candidates, dtype=np.int64)
+    rng = np.random.default_rng(0)
+    centre = rng.random(40)
+    confidence = DEFAULT_CONFIDENCE / (rule.n_candidates * 3)
+    floor = screen_floor(confidence)
+    sizes = []
+    for t in range(60):
+        s = np.clip(centre + 0.02 * rng.standard_normal(40), 0.0, 1.0)
+        query = basis.new_query()
+        basis.atoms.query(s, query)
+        action, centred = (2 if t % 4 == 3 else 1), float(rng.standard_normal())
+        best, score, _ = candidate_measures(query.arrays, action, 0.0, centred, confidence, 1, 0, arrays, constants)
+        n = rule.candidates.collect(query, cand, vals, owns)
+        sizes.append(n)
+        mine_best, mine_score = -1, 0.0
+        for c, v in zip(cand[:n].tolist(), vals[:n].tolist(), strict=True):
+            e = c * 3 + action
+            x = centred * (v * rule.candidates.mscale[c])
+            mine_best, mine_score = consider(mine_evidence, e, x, floor, confidence, mine_best, mine_score)
+            rank = evidence_rank(mine_evidence, e)
+            if rank > mine_ranks[-1]:
+                watch(mine_watched, mine_ranks, e, rank)
+        assert (best, score) == ((mine_best // 3 if mine_best >= 0 else -1), mine_score)
+    assert min(sizes) > 3 * FOUND_CHUNK
+    assert np.array_equal(evidence, mine_evidence) and np.array_equal(watched, mine_watched)
+    assert np.array_equal(ranks, mine_ranks) and watched.min() >= 0  # the watch filled
