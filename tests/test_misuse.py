@@ -544,7 +544,7 @@ BAD_HYPERPARAMETERS = [
     ("trace_threshold", -1, ValueError, r"trace_threshold must be a finite number in \[0, 1\).*got -1"),
     ("trace_threshold", math.nan, ValueError, r"trace_threshold must be a finite number .*got nan"),
     ("step_size", "bogus", ValueError, r"step_size must be one of \['alpha_bounds', 'constant', 'auto'\], got 'bog"),
-    ("step_size", None, TypeError, r"step_size must be a string, one of \['alpha_bounds'"),
+    ("step_size", 1, TypeError, r"step_size must be a string, one of \['alpha_bounds'"),
     ("traces", "dutch", ValueError, r"traces must be one of \['accumulating', 'replacing'\], got 'dutch'"),
     ("traces", 1, TypeError, r"traces must be a string, one of"),
 ]

@@ -193,3 +193,55 @@ def test_auto_step_size_learns_mountain_car_with_a_fixed_basis() -> None:
     while not (terminated or truncated):
         obs, _, terminated, truncated, _ = env.step(int(model.predict(obs, deterministic=True)[0]))
     assert terminated  # the greedy policy reaches the goal within the 200-step limit
+
+
+@pytest.mark.parametrize(
+    ("extractor", "expected"),
+    [
+        ({}, "alpha_bounds"),
+        (dict(basis="fixed", family="fourier", order=2), "alpha_bounds"),
+        (dict(basis="mawb"), "auto"),
+        (dict(basis="awr"), "auto"),
+        (dict(basis="ibfdd"), "alpha_bounds"),
+        (dict(basis="ifdd"), "alpha_bounds"),
+    ],
+)
+def test_the_default_step_size_follows_the_basis(extractor: dict, expected: str) -> None:
+    kwargs = dict(features_extractor_kwargs=extractor)
+    model = AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0", policy_kwargs=kwargs)
+    assert model.step_size == expected
+    assert model.extractor.sarsa.step_sizes == (expected == "auto")
+
+
+def test_a_named_step_size_wins_over_the_basis_default_and_the_default_is_the_named_run(tmp_path) -> None:
+    mawb = dict(features_extractor_kwargs=dict(basis="mawb"))
+    named = AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0", seed=0, step_size="alpha_bounds", policy_kwargs=mawb)
+    assert named.step_size == "alpha_bounds"
+    default = AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0", seed=0, policy_kwargs=mawb)
+    auto = AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0", seed=0, step_size="auto", policy_kwargs=mawb)
+    default.learn(2000)
+    auto.learn(2000)
+    assert default.basis.n_basis == auto.basis.n_basis > 36  # grown past the 6 x 6 start
+    assert np.array_equal(default.extractor.sarsa.weights, auto.extractor.sarsa.weights)
+    assert np.array_equal(default.extractor.sarsa.log_alpha, auto.extractor.sarsa.log_alpha, equal_nan=True)
+    default.save(tmp_path / "m")
+    assert AdaptiveLinearSarsa.load(tmp_path / "m").step_size == "auto"
+    named.step_size = None  # an assignment of None takes the basis' default too, with its step sizes
+    assert named.step_size == "auto" and named.extractor.sarsa.step_sizes
+
+
+def test_alpha_bounds_falls_with_growth_where_the_frozen_start_keeps_it() -> None:
+    """The reason an adaptive basis defaults to ``"auto"``: alpha bounds' one step size is the least any transition
+    has needed, and a growing basis drives it down for every function. Default MAWB on MountainCar-v0, seed 0, 5,000
+    steps: 0.141 growing (156 functions) against 0.388 with the same 36-function start frozen."""
+    alphas = []
+    for frozen in (False, True):
+        model = AdaptiveLinearSarsa(
+            "WaveletPolicy", "MountainCar-v0", seed=0, step_size="alpha_bounds",
+            policy_kwargs=dict(features_extractor_kwargs=dict(basis="mawb")),
+        )  # fmt: skip
+        if frozen:
+            model.basis.freeze()
+        model.learn(5000)
+        alphas.append(model.alpha)
+    assert alphas[0] < 0.5 * alphas[1] < 0.5

@@ -18,6 +18,7 @@ MountainCar-v0: &thesis
   trace_decay: 0.9
   exploration_rate: 0.05
   learning_rate: 1.0
+  step_size: alpha_bounds
   policy_kwargs: "dict(features_extractor_kwargs=dict(basis='awr', family='bspline', order=2, scale=1, split_tolerance=5.0))"
   callback:
     - sb3_mawb.callbacks.AdaptationSchedule:

@@ -69,6 +69,19 @@ class RuleBasis(GrowingBasis):
         self.rules: list[IBFDD | AWR] = [rule for rule in (self.ibfdd, self.awr) if rule is not None]
 
     @property
+    def default_step_size(self) -> str:  # type: ignore[override]
+        """``"auto"`` when AWR splits (AWR, MAWB), else alpha bounds (IBFDD alone).
+
+        Alpha bounds' one step size is the least any transition so far needed (Dabney & Barto 2012), and a split
+        raises what the transitions need: the children replace their parent at full height, so where they lie the
+        functions active at a state sum to more than 1 (on MountainCar3D-v0 the mean sum grows from 1.00 to 1.51
+        in 30,000 steps of default MAWB). The step then falls for every function, those that never split too: from
+        1 to 0.21 in 50,000 steps there, where the same start frozen keeps 1 (docs/benchmarks/defaults.md, "The
+        step size of a basis that splits"). Per-function step sizes start each child afresh and leave the others'.
+        """
+        return "auto" if self.awr is not None else "alpha_bounds"
+
+    @property
     def n_candidates(self) -> int:
         """Live conjunction candidates (IBFDD), or 0."""
         return 0 if self.ibfdd is None else self.ibfdd.n_candidates

@@ -50,6 +50,8 @@ class Basis(ABC):
     #: how many times the functions changed (0 for a fixed basis): an active set refreshes its buffers and kernel
     #: when it differs from the one it was sized for
     version: int = 0
+    #: the step size ``AdaptiveLinearSarsa`` takes on this basis when none is named (``step_size=None``)
+    default_step_size: str = "alpha_bounds"
 
     @property
     @abstractmethod

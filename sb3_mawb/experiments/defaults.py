@@ -110,6 +110,9 @@ BASES: dict[str, dict[str, Any]] = {
 }
 #: the fixed bases among :data:`BASES` (MAWB is compared with the best of them)
 FIXED = ("B-spline o2 s2", "Fourier o3")
+#: the learners of :data:`BASES` whose basis splits, so that their default step size is ``"auto"``
+#: (``RuleBasis.default_step_size``): their alpha-bounds runs are the variant ``"alpha bounds"``
+SPLITTING = ("MAWB", "AWR")
 #: the thesis' settings (section 3.5.1), the defaults before this benchmark
 THESIS_SARSA = dict(gamma=1.0, exploration_rate=0.05, step_size="alpha_bounds", learning_rate=1.0)
 #: algorithm variants measured on the "choose" half to pick the defaults: name -> AdaptiveLinearSarsa keywords
@@ -124,6 +127,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "decay 1k": dict(exploration_rate=EpsilonSchedule(1.0, 0.05, 1_000)),
     "decay 20k": dict(exploration_rate=EpsilonSchedule(1.0, 0.05, 20_000)),
     "auto": dict(step_size="auto"),
+    "alpha bounds": dict(step_size="alpha_bounds"),
     "auto start 0.01": dict(step_size="auto", auto_step_start=0.01),
     "recipe": {},
 }
@@ -420,8 +424,9 @@ def targets(table: dict[tuple[str, str, str, int], Cell], variant: str = "defaul
         )
     checks = []
     for (task, learner, v, mark), cell in table.items():
-        if v == "auto" and (task, learner, "default", mark) in table:
-            checks.append(within(cell, table[task, learner, "default", mark]))
+        auto, bounds = ("default", "alpha bounds") if learner in SPLITTING else ("auto", "default")
+        if v == auto and (task, learner, bounds, mark) in table:
+            checks.append(within(cell, table[task, learner, bounds, mark]))
     verdict('step_size="auto" within 2 s.e. of alpha bounds at every mark', checks)
     wins, tasks = 0, 0
     for task in TASKS:

@@ -90,10 +90,12 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         one set of weights learns from every environment's transitions, each with its own episodes and traces.
     :param learning_rate: alpha0 for ``step_size="alpha_bounds"``, or the constant step size / schedule
         (a float or an SB3 schedule of the remaining progress) for ``step_size="constant"``; unused by ``"auto"``.
-    :param step_size: ``"alpha_bounds"`` (default; one step size, lowered when a step would overshoot),
-        ``"constant"``, or ``"auto"`` (a step size per function and action, starting at
-        ``auto_step_start / ||phi(s)||^2`` (weighted by the basis' per-function shrink) and
-        shrunk by Autostep's normaliser, unchanged by rescaling the features; docs/ALGORITHMS.md section 5).
+    :param step_size: ``"alpha_bounds"`` (one step size, lowered when a step would overshoot), ``"constant"``, or
+        ``"auto"`` (a step size per function and action, starting at ``auto_step_start / ||phi(s)||^2`` (weighted
+        by the basis' per-function shrink) and shrunk by Autostep's normaliser, unchanged by rescaling the features;
+        docs/ALGORITHMS.md section 5). None (default): the basis' ``default_step_size``, ``"auto"`` on a basis
+        that splits (AWR, MAWB), ``"alpha_bounds"`` on every other (docs/benchmarks/defaults.md, "The step size of
+        a basis that splits").
     :param auto_step_start: the start of ``step_size="auto"``: a new (function, action) starts at
         ``auto_step_start / ||phi(s)||^2``, this share of the step that would move Q(s, a) by the whole TD error
         (default :data:`~sb3_mawb.sarsa.step_size.AUTO_START`).
@@ -142,7 +144,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         policy: str | type[WaveletPolicy],
         env: GymEnv | str,
         learning_rate: float | Schedule = 1.0,
-        step_size: str = "alpha_bounds",
+        step_size: str | None = None,
         auto_step_start: float = AUTO_START,
         gamma: float = 0.999,
         trace_decay: float = 0.9,
@@ -220,6 +222,8 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
             epsilon=self.exploration_rate,
             **self.policy_kwargs,
         )
+        if self.step_size is None:
+            self.step_size = self.basis.default_step_size
         self.extractor.keep_step_sizes(self.step_size == "auto")
         self._fix_exploration()  # load's custom_objects may have set epsilon by hand
         self.policy.rng = np.random.default_rng(self.seed)
@@ -241,7 +245,8 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
     def _hyperparameter_set(self, name: str) -> None:
         """Keep what follows from a hyperparameter in step once the model is built: a new ``learning_rate`` is a new
         schedule and restarts the live step size there, ``exploration_rate`` is also the policy's epsilon, and
-        ``step_size="auto"`` needs per-function step sizes. Called after every checked assignment."""
+        ``step_size="auto"`` needs per-function step sizes (None: the basis' default). Called after every checked
+        assignment."""
         if getattr(self, "policy", None) is None:
             return
         if name == "learning_rate":
@@ -249,6 +254,8 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
             self.alpha = float(self.lr_schedule(1.0))
         elif name == "exploration_rate":
             self._fix_exploration()
+        elif name == "step_size" and self.step_size is None:
+            self.step_size = self.basis.default_step_size
         elif name == "step_size":
             self.extractor.keep_step_sizes(self.step_size == "auto")
 

@@ -70,7 +70,7 @@ def _unit(name: str, meaning: str, example: float, open_high: bool = False) -> C
 #: keyword, the value, the allowed values and an example
 HYPERPARAMETERS: dict[str, Callable[[Any], Any]] = {
     "learning_rate": check_learning_rate,
-    "step_size": lambda value: check_choice("step_size", value, STEP_SIZES),
+    "step_size": lambda value: value if value is None else check_choice("step_size", value, STEP_SIZES),
     "gamma": _unit("gamma", "the discount factor", 0.99),
     "trace_decay": _unit("trace_decay", "lambda of Sarsa(lambda); 0 is Sarsa(0)", 0.9),
     "exploration_rate": _unit("exploration_rate", "epsilon of the epsilon-greedy policy", 0.05),
