@@ -323,6 +323,50 @@ def test_comparison_table_reproduces_its_numbers_from_fixed_records(tmp_path: Pa
     assert [p.name for p in report.plot_iqm(df, tmp_path, last=1)] == ["ch7_iqm.png"]
 
 
+def test_targets_table_reproduces_its_numbers_from_fixed_records() -> None:
+    # ch7 at half, the rule's and twice the targets on one domain, 3 seeds x 2 episodes; the last episode counts
+    finals = {  # (experiment, label): final returns; each target shifts MAWB s1 up by 10 and IBFDD s2 down by 5
+        (experiment, label): [base + shift * k + 2.0 * s for s in range(3)]
+        for k, experiment in enumerate(("ch7_half_targets", "ch7", "ch7_twice_targets"))
+        for label, base, shift in (("MAWB s1", -120.0, 10.0), ("IBFDD s1", -130.0, 0.0),
+                                   ("MAWB s2", -110.0, 0.0), ("IBFDD s2", -100.0, -5.0))
+    }  # fmt: skip
+    rows = [
+        (experiment, "MountainCar-v0", label, s, e, value - 10.0 * (1 - e), 200, 30 + 10 * e + s, 1.0)
+        for (experiment, label), values in finals.items()
+        for s, value in enumerate(values)
+        for e in (0, 1)
+    ]
+    table = report.table_targets(pd.DataFrame(rows, columns=runner.COLUMNS), last=1)
+    lines = table.splitlines()
+    # 2 comparisons x 3 targets, by comparison then target, smallest target first
+    assert [line.split(" | ")[2] for line in lines[4:10]] == ["x0.5", "x1", "x2"] * 2
+    # s1 at x2: MAWB -100, -98, -96 against IBFDD -130, -128, -126: +30, both s^2 = 4, s.e. sqrt(8 / 3), df 4;
+    # Holm over the target's 2: p doubled, as it is the smaller (s2 at x2: -110 ... against -110 ...: 0, p = 1)
+    s1 = stats.welch(
+        np.array(finals[("ch7_twice_targets", "MAWB s1")]), np.array(finals[("ch7_twice_targets", "IBFDD s1")])
+    )
+    assert s1.diff == 30.0 and s1.se == pytest.approx(np.sqrt(8 / 3)) and s1.df == pytest.approx(4.0)
+    assert lines[6] == (
+        f"| MAWB vs. IBFDD (s1) | MountainCar-v0 | x2 | MAWB better | -98.0 ± 1.2 (3) | -128.0 ± 1.2 (3) | "
+        f"30.0 [{s1.low:.1f}, {s1.high:.1f}] | {s1.statistic:.2f} (4.0) | {s1.p_value:.1e} | {2 * s1.p_value:.1e} | "
+        "1.00 [1.00, 1.00] |"
+    )
+    assert lines[9].startswith("| MAWB vs. IBFDD (s2) | MountainCar-v0 | x2 | inconclusive | -108.0 ± 1.2 (3) | ")
+    assert "| 0.0 [" in lines[9] and "| 0.00 (4.0) | 1.000 | 1.000 |" in lines[9]
+    # then the configurations in the grid's order: each target's tolerances (the grids') and final sizes 40, 41, 42
+    sizes = lines[lines.index("| domain | configuration | x0.5: tolerances, functions at the end | x1 | x2 |") + 2 :]
+    assert [line.split(" | ")[1] for line in sizes] == ["MAWB s1", "IBFDD s1", "MAWB s2", "IBFDD s2"]
+    tolerances = [
+        " / ".join(f"{kw[k]:g}" for k in ("split_tolerance", "conjunction_tolerance") if k in kw)
+        for kw in (experiments.select(e, ["MountainCar-v0"], ["MAWB s1"])[0].extractor_kwargs
+                   for e in ("ch7_half_targets", "ch7", "ch7_twice_targets"))
+    ]  # fmt: skip
+    assert sizes[0] == "| MountainCar-v0 | MAWB s1 | " + " | ".join(f"{t}: 41 ± 1 (3)" for t in tolerances) + " |"
+    # no run at another target: no table
+    assert report.table_targets(pd.DataFrame([r for r in rows if r[0] == "ch7"], columns=runner.COLUMNS), 1) == ""
+
+
 def test_lstd_solves_the_ridge_system_and_a_known_chain() -> None:
     rng = np.random.default_rng(0)
     phi = rng.random((50, 6))

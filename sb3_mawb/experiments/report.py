@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from sb3_mawb.experiments.grids import CH3_GROUPS, COMPARISONS, GRIDS, TABLE_3_6  # noqa: E402
+from sb3_mawb.experiments.grids import CH3_GROUPS, COMPARISONS, GRIDS, TABLE_3_6, TARGET_FACTORS, select  # noqa: E402
 from sb3_mawb.experiments.runner import COLUMNS, slug  # noqa: E402
 from sb3_mawb.experiments.stats import (  # noqa: E402
     ALPHA,
@@ -441,26 +441,29 @@ def _p(p: float) -> str:
     return f"{p:.3f}" if p >= 0.001 or p == 0 else f"{p:.1e}"
 
 
-def comparison_table(decided: Sequence[Decided], digits: int = 1) -> str:
+def comparison_table(decided: Sequence[Decided], digits: int = 1, targets: Sequence[str] | None = None) -> str:
     """The rows of a comparison table: verdict (Holm), both sides' mean ± s.e. (n), the difference with its
     :data:`sb3_mawb.experiments.stats.CONFIDENCE` Welch interval, t and its Welch-Satterthwaite degrees of freedom,
     the p-value, the Holm-corrected p-value and, where the runs were at hand, P(A > B) with its interval.
 
     :param decided: the tested comparisons (:func:`decide`). :param digits: decimals of means and differences.
+    :param targets: with it, a column after the domain naming each row's tuning targets (``"x0.5"``), one per row.
     """
     f = f".{digits}f"
+    extra = ("", "") if targets is None else (" targets |", "---|")
     lines = [
-        f"| comparison | domain | verdict (Holm) | A mean ± s.e. (n) | B mean ± s.e. (n) | A - B [{CONFIDENCE:.0%} CI] "
-        f"| t (df) | p | p Holm | P(A > B) [{CONFIDENCE:.0%} CI] |",
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        f"| comparison | domain |{extra[0]} verdict (Holm) | A mean ± s.e. (n) | B mean ± s.e. (n) | A - B "
+        f"[{CONFIDENCE:.0%} CI] | t (df) | p | p Holm | P(A > B) [{CONFIDENCE:.0%} CI] |",
+        f"|---|---|{extra[1]}---|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for d in decided:
+    for i, d in enumerate(decided):
         c, w = d.comparison, d.welch
         word = f"{c.subject} {d.verdict}" if d.verdict != "inconclusive" else "inconclusive"
         df_text = f"{w.df:.1f}" if np.isfinite(w.df) else "-"
         poi = "-" if d.improvement is None else "{:.2f} [{:.2f}, {:.2f}]".format(*d.improvement)
+        target = "" if targets is None else f" {targets[i]} |"
         lines.append(
-            f"| {c.title} | {c.domain} | {word} | {c.a[0]:{f}} ± {c.a[1]:{f}} ({c.a[2]}) | "
+            f"| {c.title} | {c.domain} |{target} {word} | {c.a[0]:{f}} ± {c.a[1]:{f}} ({c.a[2]}) | "
             f"{c.b[0]:{f}} ± {c.b[1]:{f}} ({c.b[2]}) | {w.diff:{f}} [{w.low:{f}}, {w.high:{f}}] | "
             f"{w.statistic:.2f} ({df_text}) | {_p(w.p_value)} | {_p(d.p_holm)} | {poi} |"
         )
@@ -496,6 +499,68 @@ def table_comparisons(df: pd.DataFrame, last: int) -> str:
         f"### {experiment}: comparisons on the mean return of the last {last} episodes (Welch's t-test, Holm over "
         f"the {len(family)} comparisons at {ALPHA:g})\n\n" + comparison_table(decide(family))
         for experiment, family in comparisons(df, last).items()
+    )
+
+
+def target_experiments() -> dict[float, str]:
+    """Chapter 7's grid at each tuning target, by the factor on the rule's target sizes: ``ch7`` at 1 and
+    ``ch7_<suffix>`` at each factor of :data:`sb3_mawb.experiments.grids.TARGET_FACTORS`, smallest factor first."""
+    return dict(sorted({1.0: "ch7", **{f: f"ch7_{suffix}" for suffix, f in TARGET_FACTORS.items()}}.items()))
+
+
+def table_targets(df: pd.DataFrame, last: int) -> str:
+    """Chapter 7 at half, the rule's and twice the tuning targets (:func:`target_experiments`) on the domains run
+    at another target: MAWB against IBFDD at each target (Welch's t-test, Holm over each target's comparisons on
+    those domains, P(A > B) from the runs; :func:`comparison_table` with a targets column), then each
+    configuration, in the grid's order, with its tolerances at each target (split / conjunction, from its grid)
+    and its basis size after the last episode (mean ± s.e., n runs). Empty when ``df`` has no run at another
+    target.
+
+    :param df: the records (:func:`load`). :param last: episodes averaged per run.
+    """
+    experiments = target_experiments()
+    tags = {e: f"x{f:g}" for f, e in experiments.items()}
+    others = df[df["experiment"].isin([e for f, e in experiments.items() if f != 1.0])]
+    if others.empty:
+        return ""
+    domains = sorted(set(others["domain"]))
+    df = df[df["domain"].isin(domains) & df["experiment"].isin(list(experiments.values()))]
+    families = comparisons(df, last)
+    rows = sorted(
+        ((d.comparison.title, d.comparison.domain, list(experiments.values()).index(e)), tags[e], d)
+        for e in experiments.values()
+        if e in families
+        for d in decide(families[e])
+    )  # fmt: skip
+    table = comparison_table([d for _, _, d in rows], targets=[t for _, t, _ in rows])
+    top = df.groupby(["experiment", "domain", "config", "seed"])["episode"].transform("max")
+    last_sizes = df[df["episode"] == top]
+    lines = [
+        f"| domain | configuration | {tags[experiments[min(experiments)]]}: tolerances, functions at the end | "
+        + " | ".join(tags[e] for f, e in experiments.items() if f != min(experiments)) + " |",
+        "|---|---|" + "---|" * len(experiments),
+    ]  # fmt: skip
+    for domain in domains:
+        for label in dict.fromkeys(c.label for c in select(experiments[1.0], [domain])):
+            cells = []
+            for e in experiments.values():
+                sizes = last_sizes[
+                    (last_sizes["experiment"] == e) & (last_sizes["domain"] == domain) & (last_sizes["config"] == label)
+                ]["n_basis"].to_numpy()
+                if not len(sizes):
+                    cells.append("-")
+                    continue
+                kwargs = select(e, [domain], [label])[0].extractor_kwargs
+                tolerance = " / ".join(
+                    f"{kwargs[k]:g}" for k in ("split_tolerance", "conjunction_tolerance") if k in kwargs
+                )
+                m, se, n = mean_se(sizes)
+                cells.append(f"{tolerance}: {m:.0f} ± {se:.0f} ({n})")
+            lines.append(f"| {domain} | {label} | " + " | ".join(cells) + " |")
+    return (
+        f"### ch7 at {', '.join(tags.values())} the tuning targets: MAWB against IBFDD on the mean return of the last "
+        f"{last} episodes (Welch's t-test, Holm over each target's comparisons at {ALPHA:g}), then tolerances and "
+        "basis sizes\n\n" + table + "\n\n" + "\n".join(lines)
     )
 
 
@@ -557,7 +622,7 @@ def write_report(results: Path, out: Path = DEFAULT_OUT, tables: Path | None = N
     scaling_figures, scaling_table = plot_scaling(df, out)
     parts = (
         table_summary(df, last), table_iqm(df, last), table_sizes(df), table_std(df), table_first_episode_dip(df),
-        table_instability(df), table_comparisons(df, last), scaling_table,
+        table_instability(df), table_comparisons(df, last), table_targets(df, last), scaling_table,
     )  # fmt: skip
     text = "\n\n".join(t for t in parts if t)
     tables = tables or results / "tables.md"
