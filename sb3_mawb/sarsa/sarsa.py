@@ -222,9 +222,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
             epsilon=self.exploration_rate,
             **self.policy_kwargs,
         )
-        if self.step_size is None:
-            self.step_size = self.basis.default_step_size
-        self.extractor.keep_step_sizes(self.step_size == "auto")
+        self._hyperparameter_set("step_size")  # None: the basis' default; "auto": per-function step sizes
         self._fix_exploration()  # load's custom_objects may have set epsilon by hand
         self.policy.rng = np.random.default_rng(self.seed)
         if self._rng is None:  # a loaded model keeps the RNG state, uniforms and counters it was saved with
@@ -254,7 +252,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
             self.alpha = float(self.lr_schedule(1.0))
         elif name == "exploration_rate":
             self._fix_exploration()
-        elif name == "step_size" and self.step_size is None:
+        elif name == "step_size" and self.step_size is None:  # the assignment comes back here with the default
             self.step_size = self.basis.default_step_size
         elif name == "step_size":
             self.extractor.keep_step_sizes(self.step_size == "auto")
