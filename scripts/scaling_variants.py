@@ -1,10 +1,19 @@
 """Why the car's return falls with dimension: the scaling sweep with one change at a time (sb3_mawb.experiments.
 scaling_variants), one JSON line per run; or where the sweep's policy drives, the reference policies, or Sarsa on
-the hand-laid lane structure, with and without the start's distance atoms."""
+the hand-laid lane structure, with and without the start's distance atoms; or where the lane x distance
+conjunctions' evidence stands against the tuning-free boundary over a run of the default mode."""
 
 from sb3_mawb.experiments import cli
 from sb3_mawb.experiments.scaling import MODES
-from sb3_mawb.experiments.scaling_variants import HAND_BASES, VARIANTS, diagnose, hand_basis_run, references, variants
+from sb3_mawb.experiments.scaling_variants import (
+    HAND_BASES,
+    VARIANTS,
+    diagnose,
+    evidence_trace,
+    hand_basis_run,
+    references,
+    variants,
+)
 
 if __name__ == "__main__":
     import json
@@ -18,6 +27,9 @@ if __name__ == "__main__":
     parser.add_argument(
         "--hand-basis", action="store_true", help="Sarsa on the hand-laid lane structure (both bases) instead"
     )
+    parser.add_argument(
+        "--evidence", action="store_true", help="the conjunctions' evidence against the boundary (default mode) instead"
+    )
     parser.add_argument("--mode", default="default", choices=list(MODES), help="the sweep's mode --hand-basis runs")
     args = parser.parse_args()
     rows = diagnose(args.dims) if args.diagnose else references(args.dims) if args.references else None
@@ -26,5 +38,7 @@ if __name__ == "__main__":
             hand_basis_run(d, run, basis == HAND_BASES[0], args.mode) for basis in HAND_BASES for d in args.dims
             for run in range(args.runs)
         )  # fmt: skip
+    if args.evidence:
+        rows = (evidence_trace(d, run) for d in args.dims for run in range(args.runs))
     for row in rows or variants(args.variants, args.dims, args.runs):
         print(json.dumps(row), flush=True)

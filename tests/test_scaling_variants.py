@@ -85,3 +85,81 @@ def test_the_start_distance_atoms_are_what_stops_the_hand_structure() -> None:
     assert np.mean(without["returns"][-5:]) > 200.0 and without["greedy"]["shoulder"] == 0
     assert np.mean(with_atoms["returns"][-5:]) < -600.0
     assert without["alpha"] > 10 * with_atoms["alpha"]
+
+
+def test_product_evidence_local_products_are_the_hand_structure_conjunctions() -> None:
+    basis = script.make_model(script.sweep("default", [10])[0], seed=0).policy.features_extractor.basis
+    fine, start = script.ProductEvidence(basis, 4, 3), script.ProductEvidence(basis, 0, 3)
+    # 9 lanes at scale 4: per lane function, the distance dimensions of lanes i - 1, i, i + 1 of its lanes i, as
+    # counted for lay_lane_structure's conjunctions (52 in all); a start's lane atom spans every lane
+    local = [0, 2, 2, 3, 4, 4, 4, 3, 4, 4, 3, 4, 4, 4, 3, 2, 2, 0]
+    assert fine.local.sum(axis=1).tolist() == local and fine.T.shape == (18, 9, 3, 3)
+    assert start.local.all() and start.T.shape == (3, 9, 3, 3)
+
+
+def test_product_evidence_is_the_rule_own_evidence_when_every_candidate_is_measured(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # with no rotation (a step may walk every candidate), the start's lane x distance products fed every sample are
+    # the rule's own candidates, row for row: the same samples and the same self-normalised sums
+    from sb3_mawb.adaptation import ibfdd
+
+    monkeypatch.setattr(ibfdd, "WALK_PER_ACTIVE_FUNCTION", 10**9)
+    model = script.make_model(script.sweep("default", [10])[0], seed=0)
+    basis = model.policy.features_extractor.basis
+    products = script.ProductEvidence(basis, 0, 3)
+    script.feed_products(basis, [products])
+    model.learn(700)
+    rule = basis.ibfdd
+    assert basis.n_splits > 0 and basis.n_conjunctions == 0 and rule.cycle == 1
+    lane_rows = 0
+    for c in rule.candidates.live_ids():
+        (dim, _, _, t), (lane_dim, _, _, k) = (basis.atoms.key_of(a) for a in rule.candidates.atoms_of(int(c)))
+        if lane_dim != 9:
+            continue
+        lane_rows += 3
+        at = (list(products.lane_translations).index(k), dim, list(products.distance_translations).index(t))
+        own = rule.evidence[3 * c : 3 * c + 3]
+        np.testing.assert_array_equal(own[:, 0], products.T[at])
+        np.testing.assert_allclose(own[:, 1] / np.sqrt(own[:, 2]), products.S[at] / np.sqrt(products.Q[at]), atol=1e-12)
+    assert lane_rows == products.T.size == 243
+    scores = script.candidate_scores(basis)
+    mine = products.summary(scores["all"]["rows"])["local"]
+    for key, value in scores["lane"].items():
+        assert value == pytest.approx(mine[key], abs=1e-12), key
+
+
+@pytest.mark.slow
+def test_evidence_trace_watches_the_sweep_run_unchanged() -> None:
+    trace = script.evidence_trace(10, 0, every=500, episodes=1)
+    config = script.sweep("default", [10])[0]
+    model = script.make_model(config, script.task_seed(config, 0))
+    recorder = script.EpisodeRecorder()
+    script.learn_episodes(model, 1, [script.AdaptationSchedule(n_episodes=20), recorder])
+    assert trace["returns"] == [row[1] for row in recorder.rows]  # the run is the sweep's, to the return
+    assert [s["step"] for s in trace["snapshots"]] == [500, 1000]
+    scales = [str(j) for j in script.EVIDENCE_LANE_SCALES]
+    assert list(trace["snapshots"][0]["products"]) == scales + [f"interaction {j}" for j in scales]
+    first = trace["snapshots"][0]
+    # 10 dimensions x 3 atoms: C(30, 2) - 10 C(3, 2) = 405 pairs across dimensions, one row per action
+    assert first["candidates"]["all"]["rows"] == 3 * 405 and first["products"]["0"]["far"]["rows"] == 0
+
+
+def test_product_evidence_by_hand_and_its_interaction_beyond_the_lane_function() -> None:
+    basis = script.make_model(script.sweep("default", [10])[0], seed=0).policy.features_extractor.basis
+    plain, interaction = (script.ProductEvidence(basis, 0, 3, interaction=i) for i in (False, True))
+    # scale 0: atoms N B(x - t), B the order-2 B-spline (B(1.5) = 0.75, B(1) = 0.5), N = 1 / ||B||; two samples
+    # under action 0 with the TD error minus its mean 1 and 2, the lane at 0.5, every distance 0.5 then 0
+    for p in (plain, interaction):
+        p.add(np.full(10, 0.5), 0, 1.0)
+        p.add(np.array([0.0] * 9 + [0.5]), 0, 2.0)
+    n2 = 1.0 / basis.family.norm**2
+    at = (1, 4, 1, 0)  # lane atom t = -1, lane 5's distance, distance atom t = -1, action 0
+    # plain: 1 (0.75 N)(0.75 N) + 2 (0.75 N)(0.5 N); interaction: the first sample is its own mean (0), the second
+    # 2 (0.75 N)(0.5 N - 0.75 N)
+    assert plain.T[at] == interaction.T[at] == 2.0
+    assert plain.S[at] == pytest.approx(1.3125 * n2, rel=1e-12)
+    assert plain.Q[at] == pytest.approx((0.5625**2 + 0.75**2) * n2**2, rel=1e-12)
+    assert interaction.S[at] == pytest.approx(-0.375 * n2, rel=1e-12)
+    assert interaction.Q[at] == pytest.approx(0.375**2 * n2**2, rel=1e-12)
+    assert plain.T[..., 1:].sum() == interaction.T[..., 1:].sum() == 0.0  # nothing under the other actions

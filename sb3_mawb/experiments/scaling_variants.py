@@ -31,6 +31,7 @@ import numpy as np
 from stable_baselines3.common.monitor import Monitor
 
 from sb3_mawb import AdaptiveLinearSarsa
+from sb3_mawb.adaptation.auto import DEFAULT_CONFIDENCE, growth_score
 from sb3_mawb.bases.base import Growth
 from sb3_mawb.bases.growing import GrowingBasis
 from sb3_mawb.callbacks import AdaptationSchedule, EpisodeRecorder
@@ -269,3 +270,199 @@ def hand_basis_run(dims: int, run: int, distance_atoms: bool = True, mode: str =
         mode=mode, basis=HAND_BASES[0 if distance_atoms else 1], dims=dims, run=run, returns=returns,
         final=returns[-1], alpha=float(model.alpha), greedy=drive(dims - 1, greedy_policy(model), 1000 + run), **built,
     )  # fmt: skip
+
+
+#: the lane scales of :func:`evidence_trace`'s lane x distance products: the start's (0) and finer lane functions
+EVIDENCE_LANE_SCALES = (0, 2, 4, 6)
+
+
+def scores_at(evidence: np.ndarray, confidence: float) -> np.ndarray:
+    """:func:`~sb3_mawb.adaptation.auto.growth_score` of each ``(T, S, Q)`` row of ``evidence`` at error
+    probability ``confidence``.
+
+    :param evidence: ``(rows, 3)`` evidence rows.
+    :param confidence: the error probability of one test.
+    """
+    return np.array([growth_score(t, s, q, confidence) for t, s, q in evidence.reshape(-1, 3)])
+
+
+def score_summary(evidence: np.ndarray, n_rows: int) -> dict[str, float]:
+    """Of the ``(T, S, Q)`` rows ``evidence``: how many, the largest :func:`~sb3_mawb.adaptation.auto.growth_score`
+    at the basis' error probability per row ``DEFAULT_CONFIDENCE / n_rows``, that row's samples and effect size
+    ``|S| / sqrt(T Q)`` (the relevance in units of the samples' root mean square), the rows that pass (score >= 1);
+    then the largest score and the rows passing at ``DEFAULT_CONFIDENCE`` itself, with no share for the other rows:
+    every test whose error probabilities over the rows sum to at most ``DEFAULT_CONFIDENCE`` (a budget per active
+    function, per step, for the best few) tests each row at most that strictly, so a row that does not pass there
+    passes under none of them.
+
+    :param evidence: ``(rows, 3)`` evidence rows.
+    :param n_rows: the basis' live candidate rows (the test's Bonferroni count).
+    """
+    rows = evidence.reshape(-1, 3)
+    shared, alone = scores_at(rows, DEFAULT_CONFIDENCE / max(n_rows, 1)), scores_at(rows, DEFAULT_CONFIDENCE)
+    best = int(np.argmax(shared)) if shared.size else -1
+    t, s, q = rows[best] if best >= 0 else (0.0, 0.0, 0.0)
+    return dict(
+        rows=int(shared.size), best_score=float(shared.max(initial=0.0)), best_samples=float(t),
+        best_effect=float(abs(s) / np.sqrt(t * q)) if q > 0 else 0.0, passing=int(np.sum(shared >= 1.0)),
+        best_score_alone=float(alone.max(initial=0.0)), passing_alone=int(np.sum(alone >= 1.0)),
+    )  # fmt: skip
+
+
+class ProductEvidence:
+    """The tuning-free test's evidence ``(T, S, Q)`` (:func:`~sb3_mawb.adaptation.auto.update_evidence`, one row
+    per action) of every product of a lane function at one scale with a start's distance atom (scale 0) of every
+    lane, each fed every sample of the adaptive step (no rotation): the conjunctions MAWB's conjunction rule
+    (section 7.2, candidates of initial atoms) would test at the start's lane scale, and those it never forms from a
+    split lane function. A product is *local* when its distance dimension is that of a lane within one of a lane in
+    the lane function's support (the conjunctions of :func:`lay_lane_structure`), else *far*.
+
+    With ``interaction`` a product's sample takes the distance atom minus its mean over the lane function's earlier
+    samples: the product's evidence beyond what the lane function carries alone (a dimension's start atoms sum to a
+    constant, so a lane function's own relevance shows in every product with it). The mean is of past samples only,
+    so under no relevance the samples are still a martingale difference sequence and the test's boundary holds.
+
+    :param basis: the car's growing basis (lane coordinate last), whose family the functions are of.
+    :param scale: the lane functions' scale.
+    :param n_actions: the actions (one evidence row each).
+    :param interaction: centre the distance atom on its running mean over the lane function's samples.
+    """
+
+    def __init__(self, basis: GrowingBasis, scale: int, n_actions: int, interaction: bool = False) -> None:
+        self.family, self.n_lanes = basis.family, basis.n_dims - 1
+        self.resolution = basis.atoms.resolution(0, scale)
+        self.lane_translations = self.family.translations(self.resolution)
+        self.distance_translations = self.family.translations(basis.atoms.resolution(0, 0))
+        shape = (len(self.lane_translations), self.n_lanes, len(self.distance_translations), n_actions)
+        self.T, self.S, self.Q = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+        self.interaction = bool(interaction)
+        #: per lane function, its samples so far and the sums of the distance atoms over them
+        self.lane_samples, self.distance_sums = np.zeros(shape[0]), np.zeros(shape[:3])
+        low, high = self.family.support
+        lanes = np.arange(1, self.n_lanes + 1) / (self.n_lanes + 1) * self.resolution  # lane i's lane coordinate
+        inside = (self.lane_translations[:, None] + low < lanes) & (lanes < self.lane_translations[:, None] + high)
+        #: ``(lane functions, distance dimensions)``: the distance dimension ``d`` (lane ``d + 1``) is within one
+        #: lane of a lane in the function's support
+        self.local = np.zeros((len(self.lane_translations), self.n_lanes), dtype=bool)
+        for shift in (-1, 0, 1):
+            self.local[:, max(shift, 0) : self.n_lanes + min(shift, 0)] |= inside[
+                :, max(-shift, 0) : self.n_lanes - max(shift, 0)
+            ]
+
+    def add(self, s: np.ndarray, action: int, centred: float) -> None:
+        """Add the samples ``centred * L_k(lane) g_t(distance_d)`` of the products active at the scaled state ``s``
+        (with ``interaction``, ``g_t(distance_d)`` minus its mean over ``L_k``'s earlier samples).
+
+        :param s: the scaled state, lane coordinate last.
+        :param action: the action taken.
+        :param centred: the TD error minus its running mean (the growth samples' centring).
+        """
+        lane = np.array([s[-1]])
+        lane_values = np.array([float(self.family.atom(lane, self.resolution, int(k))[0]) for k in
+                                self.lane_translations])  # fmt: skip
+        distance = np.stack([self.family.atom(s[:-1], 1, int(t)) for t in self.distance_translations], axis=1)
+        for k in np.flatnonzero(lane_values):
+            factor, on = distance, distance != 0.0
+            if self.interaction:
+                seen = self.lane_samples[k]
+                factor = distance - (self.distance_sums[k] / seen if seen else distance)
+                on = np.ones_like(on)
+                self.lane_samples[k] += 1.0
+                self.distance_sums[k] += distance
+            x = centred * lane_values[k] * factor
+            self.T[k, :, :, action] += on
+            self.S[k, :, :, action] += x
+            self.Q[k, :, :, action] += x * x
+
+    def summary(self, n_rows: int) -> dict[str, dict[str, float]]:
+        """:func:`score_summary` of the ``local`` and the ``far`` products.
+
+        :param n_rows: the basis' live candidate rows (the test's Bonferroni count).
+        """
+        evidence = np.stack([self.T, self.S, self.Q], axis=-1)
+        return {name: score_summary(evidence[mask], n_rows) for name, mask in (("local", self.local),
+                                                                              ("far", ~self.local))}  # fmt: skip
+
+
+def feed_products(
+    basis: GrowingBasis, products: Sequence[ProductEvidence], after: Callable[[int], None] | None = None
+) -> None:
+    """Wrap ``basis.adapt`` so that each adaptive step, after the basis' own, also adds its sample to each of
+    ``products`` (centred as the rule centres it) and then calls ``after`` with the steps so far; the learner's run
+    is unchanged.
+
+    :param basis: a tuning-free MAWB basis on the car.
+    :param products: the products to feed.
+    :param after: called with the adaptive steps so far after each one.
+    """
+    adapt = basis.adapt
+    steps = [0]
+
+    def fed(s, query, idx, val, own, n, action, delta):  # type: ignore[no-untyped-def]
+        growth = adapt(s, query, idx, val, own, n, action, delta)
+        for p in products:
+            p.add(s, action, delta - basis.error_mean)
+        steps[0] += 1
+        if after is not None:
+            after(steps[0])
+        return growth
+
+    basis.adapt = fed
+
+
+def candidate_scores(basis: GrowingBasis) -> dict[str, Any]:
+    """The basis' own conjunction candidates (its IBFDD rule with ``conjunction_tolerance="auto"``), measured as the
+    rule measures them: :func:`score_summary` of all live rows and of those with a lane atom, the median samples of
+    a row, and ``sqrt(2 log K)``, about the largest of ``K`` noise rows' ``|S| / sqrt(Q)``.
+
+    :param basis: a tuning-free MAWB basis.
+    """
+    rule = basis.ibfdd
+    per = rule.rows_per_candidate
+    live = rule.candidates.live_ids()
+    rows = (live[:, None] * per + np.arange(per)).ravel()
+    lane = np.array([any(int(basis.atoms.dim[a]) == basis.n_dims - 1 for a in rule.candidates.atoms_of(int(c)))
+                     for c in live], dtype=bool)  # fmt: skip
+    evidence = rule.evidence[rows]
+    return dict(
+        all=score_summary(evidence, rows.size), lane=score_summary(evidence[np.repeat(lane, per)], rows.size),
+        median_samples=float(np.median(evidence[:, 0])) if rows.size else 0.0,
+        noise_max=float(np.sqrt(2.0 * np.log(max(rows.size, 2)))),
+    )  # fmt: skip
+
+
+def evidence_trace(dims: int, run: int, every: int = 2000, episodes: int | None = None) -> dict[str, Any]:
+    """Run ``run`` of the sweep's default mode at ``dims`` dimensions and watch, every ``every`` adaptive steps,
+    where the lane x distance conjunctions' evidence stands against the tuning-free boundary: the basis' own
+    candidates (:func:`candidate_scores`, measured as the rule measures them, in rotation) and, at each of
+    :data:`EVIDENCE_LANE_SCALES`, the products of :class:`ProductEvidence` fed every sample (keyed by the scale),
+    and the same with ``interaction`` (keyed ``"interaction <scale>"``). A score of 1 is the
+    boundary (docs/ALGORITHMS.md section 9). The basis' ``adapt`` is wrapped to see each step's state, action and
+    TD error; the run itself is the sweep's, to the weight.
+
+    :param dims: the state dimensions (``n_lanes + 1``).
+    :param run: the run's index (its seed is the sweep's).
+    :param every: adaptive steps between two snapshots.
+    :param episodes: episodes to run (default the sweep's 20).
+    """
+    config = sweep("default", [dims])[0]
+    model = make_model(config, task_seed(config, run))
+    basis = model.policy.features_extractor.basis
+    kinds = [(j, interaction) for interaction in (False, True) for j in EVIDENCE_LANE_SCALES]
+    products = [ProductEvidence(basis, j, int(model.action_space.n), interaction) for j, interaction in kinds]
+    names = [("interaction " if interaction else "") + str(j) for j, interaction in kinds]
+    snapshots: list[dict[str, Any]] = []
+
+    def snapshot(step: int) -> None:
+        if step % every == 0:
+            own_rows = candidate_scores(basis)
+            n_rows = own_rows["all"]["rows"]
+            summaries = {name: p.summary(n_rows) for name, p in zip(names, products, strict=True)}
+            snapshots.append(dict(step=step, n_basis=int(basis.n_basis), candidates=own_rows, products=summaries))
+
+    feed_products(basis, products, snapshot)
+    recorder = EpisodeRecorder()
+    schedule = AdaptationSchedule(n_episodes=config.protocol.adaptive_episodes)
+    learn_episodes(model, episodes or config.protocol.episodes, [schedule, recorder])
+    returns = [float(row[1]) for row in recorder.rows]
+    return dict(dims=dims, run=run, returns=returns, conjunctions=int(basis.n_conjunctions), snapshots=snapshots)
