@@ -163,3 +163,14 @@ def test_product_evidence_by_hand_and_its_interaction_beyond_the_lane_function()
     assert interaction.S[at] == pytest.approx(-0.375 * n2, rel=1e-12)
     assert interaction.Q[at] == pytest.approx(0.375**2 * n2**2, rel=1e-12)
     assert plain.T[..., 1:].sum() == interaction.T[..., 1:].sum() == 0.0  # nothing under the other actions
+
+
+def test_candidate_scores_refuses_a_basis_without_candidates() -> None:
+    from sb3_mawb import AdaptiveLinearSarsa
+
+    extractor = dict(basis="awr", family="bspline", order=2, scale=0)
+    model = AdaptiveLinearSarsa(
+        "WaveletPolicy", "MountainCar-v0", policy_kwargs=dict(features_extractor_kwargs=extractor)
+    )
+    with pytest.raises(ValueError, match="only splits"):
+        script.candidate_scores(model.policy.features_extractor.basis)

@@ -28,10 +28,13 @@ from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
 from stable_baselines3.common.monitor import Monitor
 
 from sb3_mawb import AdaptiveLinearSarsa
 from sb3_mawb.adaptation.auto import DEFAULT_CONFIDENCE, growth_score
+from sb3_mawb.adaptation.host import RuleBasis
+from sb3_mawb.bases.atoms import AtomQuery
 from sb3_mawb.bases.base import Growth
 from sb3_mawb.bases.growing import GrowingBasis
 from sb3_mawb.callbacks import AdaptationSchedule, EpisodeRecorder
@@ -385,7 +388,7 @@ class ProductEvidence:
 
 
 def feed_products(
-    basis: GrowingBasis, products: Sequence[ProductEvidence], after: Callable[[int], None] | None = None
+    basis: RuleBasis, products: Sequence[ProductEvidence], after: Callable[[int], None] | None = None
 ) -> None:
     """Wrap ``basis.adapt`` so that each adaptive step, after the basis' own, also adds its sample to each of
     ``products`` (centred as the rule centres it) and then calls ``after`` with the steps so far; the learner's run
@@ -398,7 +401,10 @@ def feed_products(
     adapt = basis.adapt
     steps = [0]
 
-    def fed(s, query, idx, val, own, n, action, delta):  # type: ignore[no-untyped-def]
+    def fed(
+        s: np.ndarray, query: AtomQuery, idx: np.ndarray, val: np.ndarray, own: np.ndarray, n: int, action: int,
+        delta: float,
+    ) -> Growth | None:  # fmt: skip
         growth = adapt(s, query, idx, val, own, n, action, delta)
         for p in products:
             p.add(s, action, delta - basis.error_mean)
@@ -407,10 +413,10 @@ def feed_products(
             after(steps[0])
         return growth
 
-    basis.adapt = fed
+    basis.adapt = fed  # type: ignore[method-assign]  # an observer of this measurement's runs only
 
 
-def candidate_scores(basis: GrowingBasis) -> dict[str, Any]:
+def candidate_scores(basis: RuleBasis) -> dict[str, Any]:
     """The basis' own conjunction candidates (its IBFDD rule with ``conjunction_tolerance="auto"``), measured as the
     rule measures them: :func:`score_summary` of all live rows and of those with a lane atom, the median samples of
     a row, and ``sqrt(2 log K)``, about the largest of ``K`` noise rows' ``|S| / sqrt(Q)``.
@@ -418,6 +424,11 @@ def candidate_scores(basis: GrowingBasis) -> dict[str, Any]:
     :param basis: a tuning-free MAWB basis.
     """
     rule = basis.ibfdd
+    if rule is None:
+        raise ValueError(
+            "candidate_scores needs a basis with conjunction candidates (IBFDD or MAWB), got one that only splits "
+            "(AWR); pass the basis of a tuning-free MAWB model, e.g. of sweep('default', [dims])."
+        )
     per = rule.rows_per_candidate
     live = rule.candidates.live_ids()
     rows = (live[:, None] * per + np.arange(per)).ravel()
@@ -448,6 +459,7 @@ def evidence_trace(dims: int, run: int, every: int = 2000, episodes: int | None 
     config = sweep("default", [dims])[0]
     model = make_model(config, task_seed(config, run))
     basis = model.policy.features_extractor.basis
+    assert isinstance(basis, RuleBasis) and isinstance(model.action_space, spaces.Discrete)  # the default mode's
     kinds = [(j, interaction) for interaction in (False, True) for j in EVIDENCE_LANE_SCALES]
     products = [ProductEvidence(basis, j, int(model.action_space.n), interaction) for j, interaction in kinds]
     names = [("interaction " if interaction else "") + str(j) for j, interaction in kinds]
