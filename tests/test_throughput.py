@@ -24,6 +24,18 @@ def test_learn_rate_reports_the_basis_size() -> None:
     assert n_basis == 36 and rate > 0.0  # 6 x 6 order-2 B-splines at scale 2
 
 
+def test_learn_rate_warms_up_the_continuing_learn() -> None:
+    made: list[AdaptiveLinearSarsa] = []
+
+    def make() -> AdaptiveLinearSarsa:
+        made.append(model(BSPLINE)())
+        return made[-1]
+
+    learn_rate(make, 300)
+    # a fresh learn of 300 steps, one step of a continuing learn (the kernels only that path loads), then the 300 timed
+    assert made[0].num_timesteps == 300 + 1 + 300
+
+
 def test_floor_rate_enters_the_kernels_of_the_model() -> None:
     assert floor_rate(model(BSPLINE), 300, seed=0) > 0.0
     with pytest.raises(ValueError, match="compiled kernel"):

@@ -57,11 +57,14 @@ def vecenv_rate(env_id: str | gym.envs.registration.EnvSpec, steps: int, seed: i
 
 
 def learn_rate(make: Callable[[], BaseAlgorithm], steps: int) -> tuple[float, int]:
-    """Steps/s of ``model.learn(steps)`` after a warm-up of 1,000 steps (numba compilation, buffers), and the
+    """Steps/s of ``model.learn(steps, reset_num_timesteps=False)`` after a warm-up of 1,000 steps (numba
+    compilation, buffers) and one more step through that same continuing ``learn`` (its first call in a process
+    loads kernels a fresh ``learn`` does not use: 11-21 ms measured, which fell in the timed part before), and the
     number of basis functions at the end (0 for a model without a basis, such as DQN). Adaptive bases adapt
     throughout (no schedule)."""
     model = make()
     model.learn(min(1000, steps))
+    model.learn(1, reset_num_timesteps=False)
     start = clock()
     model.learn(steps, reset_num_timesteps=False)
     rate = steps / (clock() - start)
