@@ -88,8 +88,11 @@ def auto_step(
         ag = abs(g)
         eta[i, a] = max(ag, eta[i, a] - alpha * e * xhat[p] * (ag - eta[i, a]) / tau)
         if eta[i, a] > 0.0:
-            log_alpha[i, a] += theta * g / eta[i, a]
-        c -= math.exp(log_alpha[i, a]) * e * xhat[p]
+            meta = theta * g / eta[i, a]
+            log_alpha[i, a] += meta
+            if meta != 0.0:  # theta 0 (the default) moves no log_alpha: its exp is the alpha above, bit for bit
+                alpha = math.exp(log_alpha[i, a])
+        c -= alpha * e * xhat[p]
     norm = c if c > 1.0 else 1.0
     shift = math.log(norm)
     for p in range(m):
