@@ -76,19 +76,19 @@ class ActiveSet:
             floats[: self.floats.shape[0]] = self.floats
             self.ints, self.floats = ints, floats
             self._bind()
-        self.kernel = basis.kernel(self.query)
-        self.query_arrays = NO_QUERY if self.query is None else (self.query.ints, self.query.floats)
+        kernel = basis.kernel(self.query)
+        query = NO_QUERY if self.query is None else (self.query.ints, self.query.floats)
+        #: what the compiled search takes besides the state, in its order: the basis' kernel (kind, ints, floats),
+        #: then the atom query's arenas (:data:`NO_QUERY` without atoms); one tuple, read once a step
+        self.search = (kernel.kind, kernel.ints, kernel.floats, *query)
         self.version = basis.version
 
     def fill(self) -> int:
         """Find the functions active at :attr:`s` (already scaled); return their count."""
         self.refresh()
-        kernel = self.kernel
-        if kernel.kind != KERNEL_NONE:
-            q_ints, q_floats = self.query_arrays
-            n = active_functions(
-                kernel.kind, self.s, kernel.ints, kernel.floats, q_ints, q_floats, self.idx, self.val, self.own
-            )
+        kind, b_ints, b_floats, q_ints, q_floats = self.search
+        if kind != KERNEL_NONE:
+            n = active_functions(kind, self.s, b_ints, b_floats, q_ints, q_floats, self.idx, self.val, self.own)
         elif self._adaptive is not None:
             n = self._adaptive.active_owned(self.s, self.query, self.idx, self.val, self.own)
         else:

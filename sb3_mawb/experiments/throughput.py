@@ -96,7 +96,6 @@ def floor_rate(make: Callable[[], AdaptiveLinearSarsa], steps: int, seed: int) -
     sarsa = SarsaLambda(basis.capacity, int(model.action_space.n))  # type: ignore[attr-defined]
     sarsa.set_inputs(basis.shrink, scaler.low, scaler.inv_range)
     cur, nxt = ActiveSet(basis), ActiveSet(basis)
-    kernel, (q_ints, q_floats) = nxt.kernel, nxt.query_arrays
     uniforms = np.zeros(4)
     assert model.env is not None
     env, actions = random_vecenv(model.env.envs[0].spec.id, steps, seed)  # type: ignore[attr-defined]
@@ -105,8 +104,8 @@ def floor_rate(make: Callable[[], AdaptiveLinearSarsa], steps: int, seed: int) -
 
     def enter(obs: np.ndarray) -> int:
         return _enter(
-            obs, kernel.kind, kernel.ints, kernel.floats, q_ints, q_floats, cur.ints, cur.floats, nxt.ints, nxt.floats,
-            sarsa.ints, sarsa.floats, 0, 0, -1.0, 1, uniforms, 0,
+            obs, *nxt.search, cur.ints, cur.floats, nxt.ints, nxt.floats, sarsa.ints, sarsa.floats, 0, 0, -1.0, 1,
+            uniforms, 0,
         )  # fmt: skip
 
     enter(np.zeros(basis.n_dims, dtype=np.float32))  # compile outside the timed part

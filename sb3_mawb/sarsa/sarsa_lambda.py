@@ -305,12 +305,7 @@ class SarsaLambda:
         filled) and choose the epsilon-greedy action with ``uniforms[u], uniforms[u + 1]``; return ``(action, clip
         flag)`` (see :func:`~sb3_mawb.sarsa.kernels.first_action`)."""
         active.refresh()
-        k = active.kernel
-        q_ints, q_floats = active.query_arrays
-        return first_action(
-            obs, k.kind, k.ints, k.floats, q_ints, q_floats, active.ints, active.floats, self.ints, self.floats,
-            uniforms, u,
-        )  # fmt: skip
+        return first_action(obs, *active.search, active.ints, active.floats, self.ints, self.floats, uniforms, u)
 
     def step(
         self, env: int, obs: np.ndarray, cur: ActiveSet, a0: int, reward: float, nxt: ActiveSet, mode: int,
@@ -323,10 +318,9 @@ class SarsaLambda:
         the step's TD error and step size."""
         if nxt.version != nxt.basis.version:
             nxt.refresh()
-        k = nxt.kernel
-        q_ints, q_floats = nxt.query_arrays
+        kind, b_ints, b_floats, q_ints, q_floats = nxt.search
         return transition(
-            obs, k.kind, k.ints, k.floats, q_ints, q_floats, cur.ints, cur.floats, nxt.ints, nxt.floats, self.ints,
+            obs, kind, b_ints, b_floats, q_ints, q_floats, cur.ints, cur.floats, nxt.ints, nxt.floats, self.ints,
             self.floats, env, a0, reward, mode, uniforms, u,
         )  # fmt: skip
 
