@@ -47,7 +47,7 @@ def _run_td(
     rng = np.random.default_rng(seed)
     w = np.zeros((N_FEATURES, N_ACTIONS))
     log_alpha = np.full((N_FEATURES, N_ACTIONS), np.nan)
-    h, eta, xhat = np.zeros((N_FEATURES, N_ACTIONS)), np.zeros((N_FEATURES, N_ACTIONS)), np.zeros(w.size)
+    h, eta, xhat = np.zeros((N_FEATURES, N_ACTIONS)), np.zeros((N_FEATURES, N_ACTIONS)), np.zeros(2 * w.size)
     traces = TraceStore(N_FEATURES, N_ACTIONS)
 
     def active(s: int) -> tuple[np.ndarray, np.ndarray, int]:
@@ -106,8 +106,8 @@ def _step(w, la, h, eta, idx, val, shrink):
     traces.ids[:n], traces.values[:n], traces.pos[idx, 0], traces.count[0] = idx, val, np.arange(n), n
     return auto_step(
         w, shrink, traces.ids, traces.actions, traces.values, traces.pos, traces.count, idx, val,
-        -np.ones(n, dtype=np.int64), n, 0, idx, val, 0, 0, False, 1.0, 1.0 - val @ w[idx, 0], la, h, eta, np.zeros(n),
-        DEFAULT_META_STEP, DEFAULT_TAU, AUTO_START,
+        -np.ones(n, dtype=np.int64), n, 0, idx, val, 0, 0, False, 1.0, 1.0 - val @ w[idx, 0], la, h, eta,
+        np.zeros(2 * n), DEFAULT_META_STEP, DEFAULT_TAU, AUTO_START,
     )  # fmt: skip
 
 

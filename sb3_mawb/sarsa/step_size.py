@@ -51,7 +51,7 @@ def auto_step(
     :param weights, log_alpha, h, eta: ``(capacity, n_actions)`` float64 arrays, updated in place.
     :param shrink: the basis' per-function step divisors (``Basis.shrink``), fixed: not scaled with the features.
     :param own0: the owners of the functions active at s (-1: shared), as the learner's other kernels take them.
-    :param xhat: scratch float64 array of at least ``count[0]`` entries.
+    :param xhat: scratch float64 array of at least ``2 count[0]`` entries (each entry's ``x``, then its step size).
     :param theta: the meta step size (:data:`DEFAULT_META_STEP`); ``tau``: the normaliser's time constant.
     :param start: the start fraction :data:`AUTO_START`.
     :return: ``M``, the normaliser of this step.
@@ -92,6 +92,7 @@ def auto_step(
             log_alpha[i, a] += meta
             if meta != 0.0:  # theta 0 (the default) moves no log_alpha: its exp is the alpha above, bit for bit
                 alpha = math.exp(log_alpha[i, a])
+        xhat[m + p] = alpha
         c -= alpha * e * xhat[p]
     norm = c if c > 1.0 else 1.0
     shift = math.log(norm)
@@ -100,7 +101,7 @@ def auto_step(
         a = tr_actions[p]
         e = tr_values[p]
         log_alpha[i, a] -= shift
-        alpha = math.exp(log_alpha[i, a])
+        alpha = xhat[m + p] if shift == 0.0 else math.exp(log_alpha[i, a])  # no overshoot (M = 1): alpha stays
         weights[i, a] += alpha * delta * e
         decay_h = 1.0 + alpha * e * xhat[p]
         h[i, a] = h[i, a] * (decay_h if decay_h > 0.0 else 0.0) + alpha * delta * e
