@@ -57,11 +57,14 @@ def vecenv_rate(env_id: str | gym.envs.registration.EnvSpec, steps: int, seed: i
 
 
 def learn_rate(make: Callable[[], BaseAlgorithm], steps: int) -> tuple[float, int]:
-    """Steps/s of ``model.learn(steps)`` after a warm-up of 1,000 steps (numba compilation, buffers), and the
+    """Steps/s of ``model.learn(steps, reset_num_timesteps=False)`` after a warm-up of 1,000 steps (numba
+    compilation, buffers) and one more step through that same continuing ``learn`` (its first call in a process
+    loads kernels a fresh ``learn`` does not use: 11-21 ms measured, which fell in the timed part before), and the
     number of basis functions at the end (0 for a model without a basis, such as DQN). Adaptive bases adapt
     throughout (no schedule)."""
     model = make()
     model.learn(min(1000, steps))
+    model.learn(1, reset_num_timesteps=False)
     start = clock()
     model.learn(steps, reset_num_timesteps=False)
     rate = steps / (clock() - start)
@@ -93,7 +96,6 @@ def floor_rate(make: Callable[[], AdaptiveLinearSarsa], steps: int, seed: int) -
     sarsa = SarsaLambda(basis.capacity, int(model.action_space.n))  # type: ignore[attr-defined]
     sarsa.set_inputs(basis.shrink, scaler.low, scaler.inv_range)
     cur, nxt = ActiveSet(basis), ActiveSet(basis)
-    kernel, (q_ints, q_floats) = nxt.kernel, nxt.query_arrays
     uniforms = np.zeros(4)
     assert model.env is not None
     env, actions = random_vecenv(model.env.envs[0].spec.id, steps, seed)  # type: ignore[attr-defined]
@@ -102,8 +104,8 @@ def floor_rate(make: Callable[[], AdaptiveLinearSarsa], steps: int, seed: int) -
 
     def enter(obs: np.ndarray) -> int:
         return _enter(
-            obs, kernel.kind, kernel.ints, kernel.floats, q_ints, q_floats, cur.ints, cur.floats, nxt.ints, nxt.floats,
-            sarsa.ints, sarsa.floats, 0, 0, -1.0, 1, uniforms, 0,
+            obs, *nxt.search, cur.ints, cur.floats, nxt.ints, nxt.floats, sarsa.ints, sarsa.floats, 0, 0, -1.0, 1,
+            uniforms, 0,
         )  # fmt: skip
 
     enter(np.zeros(basis.n_dims, dtype=np.float32))  # compile outside the timed part

@@ -137,7 +137,7 @@ class SarsaLambda:
             log_alpha=np.full(auto, np.nan),
             h=np.zeros(auto),
             eta=np.zeros(auto),
-            xhat=np.zeros(auto[0] * auto[1]),
+            xhat=np.zeros(2 * capacity * self.n_actions if self.step_sizes else 1),
             shrink=np.ones(capacity),
             low=np.zeros(1),
             inv_range=np.ones(1),
@@ -187,7 +187,7 @@ class SarsaLambda:
             log_alpha=grown(self.log_alpha, new, np.nan) if auto else self.log_alpha.copy(),
             h=grown(self.h, new, 0.0) if auto else self.h.copy(),
             eta=grown(self.eta, new, 0.0) if auto else self.eta.copy(),
-            xhat=np.zeros(new * self.n_actions) if auto else self.xhat.copy(),
+            xhat=np.zeros(2 * new * self.n_actions) if auto else self.xhat.copy(),
             shrink=grown(self._shrink, new, 1.0) if shrink is None else grown(np.asarray(shrink, float), new, 1.0),
             low=self._low.copy() if low is None else low,
             inv_range=self._inv_range.copy() if inv_range is None else inv_range,
@@ -305,12 +305,7 @@ class SarsaLambda:
         filled) and choose the epsilon-greedy action with ``uniforms[u], uniforms[u + 1]``; return ``(action, clip
         flag)`` (see :func:`~sb3_mawb.sarsa.kernels.first_action`)."""
         active.refresh()
-        k = active.kernel
-        q_ints, q_floats = active.query_arrays
-        return first_action(
-            obs, k.kind, k.ints, k.floats, q_ints, q_floats, active.ints, active.floats, self.ints, self.floats,
-            uniforms, u,
-        )  # fmt: skip
+        return first_action(obs, *active.search, active.ints, active.floats, self.ints, self.floats, uniforms, u)
 
     def step(
         self, env: int, obs: np.ndarray, cur: ActiveSet, a0: int, reward: float, nxt: ActiveSet, mode: int,
@@ -323,10 +318,9 @@ class SarsaLambda:
         the step's TD error and step size."""
         if nxt.version != nxt.basis.version:
             nxt.refresh()
-        k = nxt.kernel
-        q_ints, q_floats = nxt.query_arrays
+        kind, b_ints, b_floats, q_ints, q_floats = nxt.search
         return transition(
-            obs, k.kind, k.ints, k.floats, q_ints, q_floats, cur.ints, cur.floats, nxt.ints, nxt.floats, self.ints,
+            obs, kind, b_ints, b_floats, q_ints, q_floats, cur.ints, cur.floats, nxt.ints, nxt.floats, self.ints,
             self.floats, env, a0, reward, mode, uniforms, u,
         )  # fmt: skip
 
