@@ -103,9 +103,10 @@ def floor_rate(make: Callable[[], AdaptiveLinearSarsa], steps: int, seed: int) -
     callback.init_callback(model)
 
     def enter(obs: np.ndarray) -> int:
+        kind, b_ints, b_floats, q_ints, q_floats = nxt.search  # as SarsaLambda.step reads it, once a step
         return _enter(
-            obs, *nxt.search, cur.ints, cur.floats, nxt.ints, nxt.floats, sarsa.ints, sarsa.floats, 0, 0, -1.0, 1,
-            uniforms, 0,
+            obs, kind, b_ints, b_floats, q_ints, q_floats, cur.ints, cur.floats, nxt.ints, nxt.floats, sarsa.ints,
+            sarsa.floats, 0, 0, -1.0, 1, uniforms, 0,
         )  # fmt: skip
 
     enter(np.zeros(basis.n_dims, dtype=np.float32))  # compile outside the timed part
