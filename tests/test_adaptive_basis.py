@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from sb3_mawb.adaptation import RuleBasis
 from sb3_mawb.bases.atoms import AtomQuery
+from sb3_mawb.bases.base import Growth
 from sb3_mawb.bases.growing import GrowingBasis
 from sb3_mawb.sarsa.sarsa_lambda import SarsaLambda
 from sb3_mawb.wavelets import get_family
@@ -122,6 +123,41 @@ def test_conjunction_in_one_action_changes_no_q_and_is_not_duplicated() -> None:
     assert basis.n_candidates == n_cand - 1 + 4
     with pytest.raises(ValueError, match="already exists"):
         basis.store.add(0, key)
+
+
+@pytest.mark.parametrize(
+    ("order", "per_action", "normalise_values"),
+    [(1, True, False), (2, False, False), (2, False, True), (3, True, False)],
+)
+def test_cross_split_keeps_q_and_removes_the_parent(order: int, per_action: bool, normalise_values: bool) -> None:
+    rng = np.random.default_rng(order)
+    basis = grown_basis(order, n_dims=3, per_action=per_action, normalise_values=normalise_values)
+    owner = basis.owners[-1]
+    parent = [int(t) for t in basis.function_ids() if basis.store.owner[t] == owner][0]  # an atom of dimension 0
+    lq = random_q(basis, rng)
+    # the product with one of its partners is already a function: it receives the parent's weight on top of its own
+    partner = basis.atoms.atom(2, 0, 2, 0)
+    existing = basis.add_tile(owner, basis.store.canonical(basis.store.atoms_of(parent) + (partner,)))
+    lq.apply(Growth(added=[existing]), basis.capacity)
+    lq.weights[existing] = rng.normal(size=basis.n_actions) * (1.0 if owner < 0 else np.eye(3)[owner])
+    states = rng.random((2000, 3))
+    before, n_before = q_of(basis, lq, states), basis.n_basis
+    growth = basis.cross_split(parent, 2, 2)
+    lq.apply(growth, basis.capacity)
+    after = q_of(basis, lq, states)
+    assert np.max(np.abs(after - before)) <= 1e-12  # the translates at scale 2 sum to one along dimension 2
+    for s in states[:50]:
+        np.testing.assert_allclose(dense_q(basis, lq.weights, s), after[np.flatnonzero((states == s).all(1))[0]],
+                                   atol=1e-12)  # fmt: skip
+    products = 2**2 + order  # the translations of scale 2 (table 3.4)
+    assert len(growth.added) == products - 1 and growth.removed == [parent]
+    assert basis.n_basis == n_before + products - 2 and not basis.store.alive[parent]
+    assert not lq.weights[parent].any()
+    assert sorted(int(basis.atoms.dim[a]) for a in basis.store.atoms_of(growth.added[0])) == [0, 2]
+    tile = basis.function_ids()[-1]
+    with pytest.raises(ValueError, match="without an atom on dimension 2"):
+        basis.cross_split(int(tile), 2, 1)  # a product already resolves dimension 2: refused, the basis unchanged
+    assert basis.n_basis == n_before + products - 2 and np.array_equal(q_of(basis, lq, states), after)
 
 
 @pytest.mark.parametrize("order", [0, 2])

@@ -165,6 +165,25 @@ def test_product_evidence_by_hand_and_its_interaction_beyond_the_lane_function()
     assert plain.T[..., 1:].sum() == interaction.T[..., 1:].sum() == 0.0  # nothing under the other actions
 
 
+def test_product_evidence_disagreement_of_a_cross_split_children_by_hand() -> None:
+    basis = script.make_model(script.sweep("default", [10])[0], seed=0).policy.features_extractor.basis
+    children = script.ProductEvidence(basis, 0, 3, disagreement=True)
+    # the distance atom t = -1 of lane 5 (N B(x + 1)) cross-split by the start's lane atoms t = -2, -1, 0; the first
+    # sample (every coordinate 0.5, centred TD error 1) is its own mean: 0 for every child; the second (every
+    # coordinate 0, error 2): the distance atom is 0.5 N, the lane atoms 0.5 N, 0.5 N, 0 against their means over
+    # the first sample 0.125 N, 0.75 N, 0.125 N
+    children.add(np.full(10, 0.5), 0, 1.0)
+    children.add(np.zeros(10), 0, 2.0)
+    n2 = 1.0 / basis.family.norm**2
+    at = (slice(None), 4, 1, 0)
+    assert children.T[at].tolist() == [2.0, 2.0, 2.0]  # every child counts where its parent is active
+    np.testing.assert_allclose(children.S[at], [0.375 * n2, -0.25 * n2, -0.125 * n2], rtol=1e-12)
+    np.testing.assert_allclose(children.Q[at], np.array([0.375, -0.25, -0.125]) ** 2 * n2**2, rtol=1e-12)
+    np.testing.assert_allclose(children.S.sum(axis=0), 0.0, atol=1e-12)  # the children's samples sum to zero
+    with pytest.raises(ValueError, match="either the distance atom"):
+        script.ProductEvidence(basis, 0, 3, interaction=True, disagreement=True)
+
+
 def test_candidate_scores_refuses_a_basis_without_candidates() -> None:
     from sb3_mawb import AdaptiveLinearSarsa
 
@@ -174,3 +193,42 @@ def test_candidate_scores_refuses_a_basis_without_candidates() -> None:
     )
     with pytest.raises(ValueError, match="only splits"):
         script.candidate_scores(model.policy.features_extractor.basis)
+
+
+def test_cross_split_distances_leaves_no_lane_blind_function_and_keeps_q() -> None:
+    import gymnasium as gym
+
+    model = script.make_model(script.sweep("default", [10])[0], seed=0)
+    model.learn(600)  # weights learnt, some functions split
+    basis, sarsa = model.policy.features_extractor.basis, model.policy.features_extractor.sarsa
+    env = gym.make("NLaneCar-v0", n_lanes=9)
+    env.action_space.seed(0)
+    observations = [env.reset(seed=0)[0]] + [env.step(env.action_space.sample())[0] for _ in range(300)]
+    before = model.q_values(np.array(observations))
+    lane_blind = [int(t) for t in basis.store.live_ids()
+                  if all(int(basis.atoms.dim[a]) != 9 for a in basis.store.atoms_of(int(t)))]  # fmt: skip
+    n_before = basis.n_basis
+    assert basis.n_splits > 0 and len(lane_blind) > 27  # the start's 27 distance atoms, and children of splits
+    growth = script.cross_split_distances(basis, 4)
+    sarsa.apply(growth, basis.capacity, basis.shrink)
+    # each lane-blind function becomes its products with the 18 lane functions of scale 4
+    assert growth.removed == lane_blind and len(growth.added) == 18 * len(lane_blind)
+    assert basis.n_basis == n_before + 17 * len(lane_blind)
+    assert all(any(int(basis.atoms.dim[a]) == 9 for a in basis.store.atoms_of(int(t))) for t in basis.store.live_ids())
+    np.testing.assert_allclose(model.q_values(np.array(observations)), before, rtol=0, atol=1e-10)
+    assert np.abs(before).max() > 0.1  # the weights are not all zero: the transfers carry them
+
+
+@pytest.mark.slow
+def test_cross_split_run_is_the_sweep_run_until_the_split() -> None:
+    config = script.sweep("default", [10])[0]
+    model = script.make_model(config, script.task_seed(config, 0))
+    recorder = script.EpisodeRecorder()
+    script.learn_episodes(model, 1, [script.AdaptationSchedule(n_episodes=20), recorder])
+    never = script.cross_split_run(10, 0, at_step=10**6, episodes=1)
+    assert never["returns"] == [row[1] for row in recorder.rows] and "crossed" not in never
+    frozen = script.cross_split_run(10, 0, at_step=500, after="frozen", episodes=1)
+    assert frozen["returns"] != never["returns"] and frozen["products"] == 18 * frozen["crossed"]
+    assert frozen["n_basis"] == frozen["n_basis_before"] + 17 * frozen["crossed"]  # nothing grew after it
+    with pytest.raises(ValueError, match="after must be one of"):
+        script.cross_split_run(10, 0, at_step=500, after="pruned")

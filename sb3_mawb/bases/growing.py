@@ -286,6 +286,54 @@ class GrowingBasis(AdaptiveBasis):
         self.n_splits += 1
         return growth
 
+    def cross_split(self, tile: int, dim: int, scale: int) -> Growth:
+        """Replace ``tile`` by its products with every atom of dimension ``dim`` at ``scale``: a refinement across
+        dimensions, in the spirit of the split of eq. 5.1, where the children are ``phi l_k`` for the partner atoms
+        ``l_k`` instead of the finer atoms of one of ``phi``'s own dimensions.
+
+        The integer translates of the family sum to one on the cube (a partition of unity: B-splines, section 3.2),
+        so ``sum_k l_k = 1`` along ``dim`` and each product starts with the parent's weight (divided by ``l_k``'s
+        normaliser when values are normalised): Q is unchanged on the cube, and the parent, whose weight could not
+        depend on ``dim``, leaves the basis. A product already in the basis (same owner) receives that increment
+        instead of being added again; new products start with zero traces and statistics, as conjunctions do.
+
+        :param tile: a live tile with no atom on ``dim``.
+        :param dim: the dimension the products resolve.
+        :param scale: the partners' scale.
+        :return: the change (added products, a transfer from the parent to each product, the parent removed).
+        """
+        key = self.store.atoms_of(tile)
+        if self.atoms.binary or any(int(self.atoms.dim[a]) == dim for a in key) or not 0 <= dim < self.n_dims:
+            raise ValueError(
+                f"cross_split needs a tile without an atom on dimension {dim} (of 0..{self.n_dims - 1}) on a basis "
+                f"of non-binary functions; tile {tile} has atoms on dimensions "
+                f"{[int(self.atoms.dim[a]) for a in key]} (binary={self.atoms.binary}). Pass another dimension."
+            )
+        resolution = self.atoms.resolution(0, scale)
+        translations = self.family.translations(resolution)
+        grid = np.linspace(0.0, 1.0, 33)
+        values = sum(self.family.atom(grid, resolution, int(k)) for k in translations)
+        total = values / self.family.normaliser(resolution)
+        if not np.allclose(total, 1.0, atol=1e-12):
+            raise ValueError(
+                f"cross_split needs a family whose translates sum to one on the cube; {self.family.name!r} sums to "
+                f"{float(np.min(total)):.3g}..{float(np.max(total)):.3g} at scale {scale}. Use B-splines."
+            )
+        owner = int(self.store.owner[tile])
+        growth = Growth()
+        for k in translations:
+            partner = self.atoms.atom(dim, 0, scale, int(k))
+            product = self.store.canonical(key + (partner,))
+            child = self.store.find(owner, product)
+            if child < 0:
+                child = self._issue(owner, product)
+                growth.added.append(child)
+            growth.transfers.append((child, tile, 1.0 / float(self.atoms.vc[partner])))
+        growth.removed.append(tile)
+        self.store.remove(tile)
+        self.version += 1
+        return growth
+
     def get_state(self) -> dict[str, Any]:
         """Atoms, tiles, counters (and subclasses' statistics) as arrays and numbers."""
         state: dict[str, Any] = with_prefix(self.atoms.get_state(), "atoms")

@@ -277,6 +277,13 @@ def hand_basis_run(dims: int, run: int, distance_atoms: bool = True, mode: str =
 
 #: the lane scales of :func:`evidence_trace`'s lane x distance products: the start's (0) and finer lane functions
 EVIDENCE_LANE_SCALES = (0, 2, 4, 6)
+#: how :class:`ProductEvidence` centres its samples: not at all, ``interaction`` or ``disagreement``
+PRODUCT_KINDS = ("plain", "interaction", "disagreement")
+#: :func:`evidence_trace`'s products by default, ``(lane scale, kind)``: plain and interaction at every lane scale
+EVIDENCE_PRODUCTS = tuple((j, kind) for kind in PRODUCT_KINDS[:2] for j in EVIDENCE_LANE_SCALES)
+#: the products :func:`evidence_trace` watches for a cross-split (``--cross-split-evidence``): each kind at lane
+#: scales 2 and 4
+CROSS_SPLIT_PRODUCTS = tuple((j, kind) for kind in PRODUCT_KINDS for j in (2, 4))
 
 
 def scores_at(evidence: np.ndarray, confidence: float) -> np.ndarray:
@@ -325,22 +332,40 @@ class ProductEvidence:
     constant, so a lane function's own relevance shows in every product with it). The mean is of past samples only,
     so under no relevance the samples are still a martingale difference sequence and the test's boundary holds.
 
+    With ``disagreement`` a product is a child of a cross-split of the distance atom
+    (:meth:`~sb3_mawb.bases.growing.GrowingBasis.cross_split`) and its sample takes the lane function minus its
+    mean over the distance atom's earlier samples (weighted by the distance atom): the child's weight gradient
+    beyond its share of the parent's. The children's samples sum to zero at every step (the lane functions sum to a
+    constant), so they measure only whether the children's gradients disagree, which is the evidence that the
+    distance atom's weight should depend on the lane; every lane function counts where the distance atom is
+    active, and the boundary holds as for ``interaction``.
+
     :param basis: the car's growing basis (lane coordinate last), whose family the functions are of.
     :param scale: the lane functions' scale.
     :param n_actions: the actions (one evidence row each).
     :param interaction: centre the distance atom on its running mean over the lane function's samples.
+    :param disagreement: centre the lane function on its running mean over the distance atom's samples.
     """
 
-    def __init__(self, basis: GrowingBasis, scale: int, n_actions: int, interaction: bool = False) -> None:
+    def __init__(
+        self, basis: GrowingBasis, scale: int, n_actions: int, interaction: bool = False, disagreement: bool = False
+    ) -> None:
+        if interaction and disagreement:
+            raise ValueError(
+                "ProductEvidence centres either the distance atom (interaction) or the lane function (disagreement), "
+                "got both; pass one of them."
+            )
         self.family, self.n_lanes = basis.family, basis.n_dims - 1
         self.resolution = basis.atoms.resolution(0, scale)
         self.lane_translations = self.family.translations(self.resolution)
         self.distance_translations = self.family.translations(basis.atoms.resolution(0, 0))
         shape = (len(self.lane_translations), self.n_lanes, len(self.distance_translations), n_actions)
         self.T, self.S, self.Q = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-        self.interaction = bool(interaction)
+        self.interaction, self.disagreement = bool(interaction), bool(disagreement)
         #: per lane function, its samples so far and the sums of the distance atoms over them
         self.lane_samples, self.distance_sums = np.zeros(shape[0]), np.zeros(shape[:3])
+        #: per distance atom the sum of its values, per product the sum of the distance atom times the lane function
+        self.distance_weights, self.product_sums = np.zeros(shape[1:3]), np.zeros(shape[:3])
         low, high = self.family.support
         lanes = np.arange(1, self.n_lanes + 1) / (self.n_lanes + 1) * self.resolution  # lane i's lane coordinate
         inside = (self.lane_translations[:, None] + low < lanes) & (lanes < self.lane_translations[:, None] + high)
@@ -354,7 +379,8 @@ class ProductEvidence:
 
     def add(self, s: np.ndarray, action: int, centred: float) -> None:
         """Add the samples ``centred * L_k(lane) g_t(distance_d)`` of the products active at the scaled state ``s``
-        (with ``interaction``, ``g_t(distance_d)`` minus its mean over ``L_k``'s earlier samples).
+        (with ``interaction``, ``g_t(distance_d)`` minus its mean over ``L_k``'s earlier samples; with
+        ``disagreement``, ``L_k(lane)`` minus its mean over ``g_t``'s, for every ``k`` where ``g_t`` is active).
 
         :param s: the scaled state, lane coordinate last.
         :param action: the action taken.
@@ -364,6 +390,18 @@ class ProductEvidence:
         lane_values = np.array([float(self.family.atom(lane, self.resolution, int(k))[0]) for k in
                                 self.lane_translations])  # fmt: skip
         distance = np.stack([self.family.atom(s[:-1], 1, int(t)) for t in self.distance_translations], axis=1)
+        if self.disagreement:
+            seen = self.distance_weights > 0.0
+            share = np.divide(self.product_sums, self.distance_weights, out=np.zeros_like(self.product_sums),
+                              where=seen)  # fmt: skip
+            mean = np.where(seen, share, lane_values[:, None, None])  # a first sample is its own mean (0)
+            x = centred * distance * (lane_values[:, None, None] - mean)
+            self.T[..., action] += distance != 0.0
+            self.S[..., action] += x
+            self.Q[..., action] += x * x
+            self.distance_weights += distance
+            self.product_sums += lane_values[:, None, None] * distance
+            return
         for k in np.flatnonzero(lane_values):
             factor, on = distance, distance != 0.0
             if self.interaction:
@@ -442,27 +480,34 @@ def candidate_scores(basis: RuleBasis) -> dict[str, Any]:
     )  # fmt: skip
 
 
-def evidence_trace(dims: int, run: int, every: int = 2000, episodes: int | None = None) -> dict[str, Any]:
+def evidence_trace(
+    dims: int, run: int, every: int = 2000, episodes: int | None = None,
+    kinds: Sequence[tuple[int, str]] = EVIDENCE_PRODUCTS,
+) -> dict[str, Any]:  # fmt: skip
     """Run ``run`` of the sweep's default mode at ``dims`` dimensions and watch, every ``every`` adaptive steps,
     where the lane x distance conjunctions' evidence stands against the tuning-free boundary: the basis' own
-    candidates (:func:`candidate_scores`, measured as the rule measures them, in rotation) and, at each of
-    :data:`EVIDENCE_LANE_SCALES`, the products of :class:`ProductEvidence` fed every sample (keyed by the scale),
-    and the same with ``interaction`` (keyed ``"interaction <scale>"``). A score of 1 is the
-    boundary (docs/ALGORITHMS.md section 9). The basis' ``adapt`` is wrapped to see each step's state, action and
-    TD error; the run itself is the sweep's, to the weight.
+    candidates (:func:`candidate_scores`, measured as the rule measures them, in rotation) and the products of
+    :class:`ProductEvidence` fed every sample, one set per ``(lane scale, kind)`` of ``kinds`` (keyed by the scale
+    for ``"plain"``, else ``"<kind> <scale>"``). A score of 1 is the boundary (docs/ALGORITHMS.md section 9). The
+    basis' ``adapt`` is wrapped to see each step's state, action and TD error; the run itself is the sweep's, to the
+    weight.
 
     :param dims: the state dimensions (``n_lanes + 1``).
     :param run: the run's index (its seed is the sweep's).
     :param every: adaptive steps between two snapshots.
     :param episodes: episodes to run (default the sweep's 20).
+    :param kinds: the products, ``(lane scale, kind)`` with kind one of :data:`PRODUCT_KINDS`.
     """
     config = sweep("default", [dims])[0]
     model = make_model(config, task_seed(config, run))
     basis = model.policy.features_extractor.basis
     assert isinstance(basis, RuleBasis) and isinstance(model.action_space, spaces.Discrete)  # the default mode's
-    kinds = [(j, interaction) for interaction in (False, True) for j in EVIDENCE_LANE_SCALES]
-    products = [ProductEvidence(basis, j, int(model.action_space.n), interaction) for j, interaction in kinds]
-    names = [("interaction " if interaction else "") + str(j) for j, interaction in kinds]
+    unknown = sorted({kind for _, kind in kinds} - set(PRODUCT_KINDS))
+    if unknown:
+        raise ValueError(f"evidence_trace's kinds are {list(PRODUCT_KINDS)}, got {unknown}; pass those.")
+    products = [ProductEvidence(basis, j, int(model.action_space.n), kind == "interaction", kind == "disagreement")
+                for j, kind in kinds]  # fmt: skip
+    names = [str(j) if kind == "plain" else f"{kind} {j}" for j, kind in kinds]
     snapshots: list[dict[str, Any]] = []
 
     def snapshot(step: int) -> None:
@@ -478,3 +523,80 @@ def evidence_trace(dims: int, run: int, every: int = 2000, episodes: int | None 
     learn_episodes(model, episodes or config.protocol.episodes, [schedule, recorder])
     returns = [float(row[1]) for row in recorder.rows]
     return dict(dims=dims, run=run, returns=returns, conjunctions=int(basis.n_conjunctions), snapshots=snapshots)
+
+
+#: what :func:`cross_split_run` does after the hand cross-split: freeze the basis, or let default MAWB grow on
+CROSS_SPLIT_AFTER = ("frozen", "growing")
+
+
+def cross_split_distances(basis: GrowingBasis, lane_scale: int) -> Growth:
+    """Cross-split (:meth:`~sb3_mawb.bases.growing.GrowingBasis.cross_split`) every live function of the car's
+    basis that holds no lane atom (the start's distance atoms and what splits made of them, chapter 5) into its
+    products with the lane functions at ``lane_scale``: every distance function's weight may then depend on the
+    lane, and no lane-blind one is left. Q is unchanged.
+
+    :param basis: the car's growing basis (lane coordinate last).
+    :param lane_scale: the lane functions' scale.
+    :return: every cross-split's change, in order.
+    """
+    lane = basis.n_dims - 1
+    growth = Growth()
+    for tile in basis.store.live_ids():
+        if all(int(basis.atoms.dim[a]) != lane for a in basis.store.atoms_of(int(tile))):
+            growth.extend(basis.cross_split(int(tile), lane, lane_scale))
+    return growth
+
+
+def cross_split_run(
+    dims: int, run: int, at_step: int, lane_scale: int = HAND_DISTANCE_SCALE, after: str = "frozen",
+    episodes: int | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    """Run ``run`` of the sweep's default mode at ``dims`` dimensions, and at adaptive step ``at_step`` cross-split
+    every distance function by hand (:func:`cross_split_distances`, applied by the learner as a rule's growth of that
+    step); then ``after``: freeze the basis, or keep default MAWB's growth. Until then the run is the sweep's. The
+    return of every episode, the functions, the step size at the end and the greedy policy driven once (seed
+    ``1000 + run``).
+
+    :param dims: the state dimensions (``n_lanes + 1``).
+    :param run: the run's index (its seed is the sweep's).
+    :param at_step: the adaptive step after whose own growth the distance functions are cross-split.
+    :param lane_scale: the lane functions' scale.
+    :param after: one of :data:`CROSS_SPLIT_AFTER`.
+    :param episodes: episodes to run (default the sweep's 20).
+    """
+    if after not in CROSS_SPLIT_AFTER:
+        raise ValueError(f"after must be one of {list(CROSS_SPLIT_AFTER)}, got {after!r}.")
+    config = sweep("default", [dims])[0]
+    model = make_model(config, task_seed(config, run))
+    basis = model.policy.features_extractor.basis
+    assert isinstance(basis, RuleBasis)  # the default mode's
+    adapt, steps, made = basis.adapt, [0], {}
+
+    def crossed(
+        s: np.ndarray, query: AtomQuery, idx: np.ndarray, val: np.ndarray, own: np.ndarray, n: int, action: int,
+        delta: float,
+    ) -> Growth | None:  # fmt: skip
+        growth = adapt(s, query, idx, val, own, n, action, delta)
+        steps[0] += 1
+        if steps[0] == at_step:
+            before = basis.n_basis
+            change = cross_split_distances(basis, lane_scale)
+            made.update(crossed=len(change.removed), products=len(change.added), n_basis_before=before)
+            growth = change if growth is None else growth
+            if growth is not change:
+                growth.extend(change)
+            if after == "frozen":
+                basis.freeze()
+        return growth
+
+    basis.adapt = crossed  # type: ignore[method-assign]  # this measurement's runs only
+    recorder = EpisodeRecorder()
+    schedule = AdaptationSchedule(n_episodes=config.protocol.adaptive_episodes)
+    learn_episodes(model, episodes or config.protocol.episodes, [schedule, recorder])
+    returns = [float(row[1]) for row in recorder.rows]
+    return dict(
+        dims=dims, run=run, at_step=at_step, lane_scale=lane_scale, after=after, returns=returns, final=returns[-1],
+        last5=float(np.mean(returns[-5:])), n_basis=int(basis.n_basis), splits=int(basis.n_splits),
+        conjunctions=int(basis.n_conjunctions), alpha=float(model.alpha),
+        greedy=drive(dims - 1, greedy_policy(model), 1000 + run), **made,
+    )  # fmt: skip
