@@ -232,3 +232,12 @@ def test_cross_split_run_is_the_sweep_run_until_the_split() -> None:
     assert frozen["n_basis"] == frozen["n_basis_before"] + 17 * frozen["crossed"]  # nothing grew after it
     with pytest.raises(ValueError, match="after must be one of"):
         script.cross_split_run(10, 0, at_step=500, after="pruned")
+
+
+def test_cross_split_distances_without_the_far_products_keeps_the_hand_structure_pairs() -> None:
+    basis = script.make_model(script.sweep("default", [10])[0], seed=0).policy.features_extractor.basis
+    growth = script.cross_split_distances(basis, 4, far=False)
+    # the start's 27 distance atoms x 18 lane functions of scale 4, of which the 52 (lane function, distance
+    # dimension) pairs of the hand-laid structure (lay_lane_structure's count) x 3 atoms a dimension stay
+    assert len(growth.added) == 27 * 18 and len(growth.removed) == 27 + 27 * 18 - 52 * 3
+    assert basis.n_basis == 3 + 52 * 3  # the start's 3 lane atoms and the local products

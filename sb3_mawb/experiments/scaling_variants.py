@@ -187,6 +187,22 @@ def lane_scale(n_lanes: int) -> int:
     return int(n_lanes).bit_length()
 
 
+def local_distances(basis: GrowingBasis, lane_atom: int) -> set[int]:
+    """The distance dimensions that bear on a lane function of the car's basis: ``d`` for the lanes ``d + 1`` within
+    one lane of a lane ``i`` in the function's support (lanes ``i - 1``, ``i``, ``i + 1``: the car ahead in the lane
+    each action leads to).
+
+    :param basis: the car's growing basis (lane coordinate last).
+    :param lane_atom: an atom of the lane dimension.
+    """
+    n_lanes = basis.n_dims - 1
+    _, _, scale, k = basis.atoms.key_of(lane_atom)
+    resolution = basis.atoms.resolution(0, scale)
+    low, high = basis.family.support
+    lanes = [i for i in range(1, n_lanes + 1) if k + low < i / (n_lanes + 1) * resolution < k + high]
+    return {d for i in lanes for d in (i - 2, i - 1, i) if 0 <= d < n_lanes}
+
+
 def lay_lane_structure(
     model: AdaptiveLinearSarsa, distance_scale: int = HAND_DISTANCE_SCALE, distance_atoms: bool = True
 ) -> dict[str, int]:
@@ -228,14 +244,10 @@ def lay_lane_structure(
         for tile in one_dimensional(n_lanes):
             sarsa.apply(basis.split(tile, 0), basis.capacity, basis.shrink)
     lane_atoms = sorted({basis.store.atoms_of(t)[0] for t in one_dimensional(n_lanes)})
-    resolution = basis.atoms.resolution(0, top)
-    low, high = basis.family.support
     translations = basis.family.translations(basis.atoms.resolution(0, distance_scale))
     growth = Growth()
     for a in lane_atoms:
-        k = int(basis.atoms.k[a])
-        lanes = [i for i in range(1, n_lanes + 1) if k + low < i / (n_lanes + 1) * resolution < k + high]
-        for dim in sorted({d for i in lanes for d in (i - 2, i - 1, i) if 0 <= d < n_lanes}):
+        for dim in sorted(local_distances(basis, a)):
             for kd in translations:
                 key = basis.store.canonical((a, basis.atoms.atom(dim, 0, distance_scale, int(kd))))
                 for owner in basis.owners:
@@ -529,14 +541,18 @@ def evidence_trace(
 CROSS_SPLIT_AFTER = ("frozen", "growing")
 
 
-def cross_split_distances(basis: GrowingBasis, lane_scale: int) -> Growth:
+def cross_split_distances(basis: GrowingBasis, lane_scale: int, far: bool = True) -> Growth:
     """Cross-split (:meth:`~sb3_mawb.bases.growing.GrowingBasis.cross_split`) every live function of the car's
     basis that holds no lane atom (the start's distance atoms and what splits made of them, chapter 5) into its
     products with the lane functions at ``lane_scale``: every distance function's weight may then depend on the
     lane, and no lane-blind one is left. Q is unchanged.
 
+    ``far=False`` then removes the products of a one-dimensional distance function with a lane function that does not
+    bear on it (:func:`local_distances`), as a rule that also pruned would; Q changes by their part.
+
     :param basis: the car's growing basis (lane coordinate last).
     :param lane_scale: the lane functions' scale.
+    :param far: keep the products of distances far from the lane function.
     :return: every cross-split's change, in order.
     """
     lane = basis.n_dims - 1
@@ -544,12 +560,19 @@ def cross_split_distances(basis: GrowingBasis, lane_scale: int) -> Growth:
     for tile in basis.store.live_ids():
         if all(int(basis.atoms.dim[a]) != lane for a in basis.store.atoms_of(int(tile))):
             growth.extend(basis.cross_split(int(tile), lane, lane_scale))
+    if not far:
+        for tile in list(growth.added):
+            key = basis.store.atoms_of(tile)
+            if len(key) == 2 and int(basis.atoms.dim[key[0]]) not in local_distances(basis, key[1]):
+                basis.store.remove(tile)
+                growth.removed.append(tile)
+        basis.version += 1
     return growth
 
 
 def cross_split_run(
     dims: int, run: int, at_step: int, lane_scale: int = HAND_DISTANCE_SCALE, after: str = "frozen",
-    episodes: int | None = None,
+    episodes: int | None = None, far: bool = True, restart_step: bool = False,
 ) -> dict[str, Any]:  # fmt: skip
     """Run ``run`` of the sweep's default mode at ``dims`` dimensions, and at adaptive step ``at_step`` cross-split
     every distance function by hand (:func:`cross_split_distances`, applied by the learner as a rule's growth of that
@@ -563,6 +586,9 @@ def cross_split_run(
     :param lane_scale: the lane functions' scale.
     :param after: one of :data:`CROSS_SPLIT_AFTER`.
     :param episodes: episodes to run (default the sweep's 20).
+    :param far: keep the products with distances far from the lane function (see :func:`cross_split_distances`).
+    :param restart_step: at the cross-split, set alpha bounds' step size (which only ever falls) back to its start,
+        the sweep's ``learning_rate``, as for a basis that began as the cross-split one.
     """
     if after not in CROSS_SPLIT_AFTER:
         raise ValueError(f"after must be one of {list(CROSS_SPLIT_AFTER)}, got {after!r}.")
@@ -580,11 +606,16 @@ def cross_split_run(
         steps[0] += 1
         if steps[0] == at_step:
             before = basis.n_basis
-            change = cross_split_distances(basis, lane_scale)
-            made.update(crossed=len(change.removed), products=len(change.added), n_basis_before=before)
-            growth = change if growth is None else growth
-            if growth is not change:
+            change = cross_split_distances(basis, lane_scale, far)
+            pruned = len(set(change.added) & set(change.removed))
+            made.update(crossed=len(change.removed) - pruned, products=len(change.added) - pruned, pruned=pruned,
+                        n_basis_before=before)  # fmt: skip
+            if growth is None:
+                growth = change
+            else:
                 growth.extend(change)
+            if restart_step:
+                model.policy.features_extractor.sarsa.alpha = float(config.algorithm_kwargs["learning_rate"])
             if after == "frozen":
                 basis.freeze()
         return growth
@@ -595,7 +626,9 @@ def cross_split_run(
     learn_episodes(model, episodes or config.protocol.episodes, [schedule, recorder])
     returns = [float(row[1]) for row in recorder.rows]
     return dict(
-        dims=dims, run=run, at_step=at_step, lane_scale=lane_scale, after=after, returns=returns, final=returns[-1],
+        dims=dims, run=run, at_step=at_step, lane_scale=lane_scale, after=after, far=far, restart_step=restart_step,
+        returns=returns,
+        final=returns[-1],
         last5=float(np.mean(returns[-5:])), n_basis=int(basis.n_basis), splits=int(basis.n_splits),
         conjunctions=int(basis.n_conjunctions), alpha=float(model.alpha),
         greedy=drive(dims - 1, greedy_policy(model), 1000 + run), **made,
