@@ -44,6 +44,8 @@ if __name__ == "__main__":
         help="cross-split every distance function by the lane functions by hand at these adaptive steps instead",
     )  # fmt: skip
     parser.add_argument("--lane-scale", type=int, default=HAND_DISTANCE_SCALE, help="--cross-split's lane scale")
+    parser.add_argument("--local", action="store_true", help="--cross-split: remove the far products after it")
+    parser.add_argument("--restart-step", action="store_true", help="--cross-split: restart alpha bounds' step at it")
     parser.add_argument(
         "--after", nargs="+", default=list(CROSS_SPLIT_AFTER), choices=CROSS_SPLIT_AFTER,
         help="--cross-split: freeze the basis after it, or let default MAWB grow on",
@@ -62,8 +64,8 @@ if __name__ == "__main__":
         rows = (evidence_trace(d, run, 1000, kinds=CROSS_SPLIT_PRODUCTS) for d in args.dims for run in range(args.runs))
     if args.cross_split:
         rows = (
-            cross_split_run(d, run, step, args.lane_scale, after) for d in args.dims for step in args.cross_split
-            for after in args.after for run in range(args.runs)
+            cross_split_run(d, run, step, args.lane_scale, after, far=not args.local, restart_step=args.restart_step)
+            for d in args.dims for step in args.cross_split for after in args.after for run in range(args.runs)
         )  # fmt: skip
     for row in rows or variants(args.variants, args.dims, args.runs):
         print(json.dumps(row), flush=True)
