@@ -16,7 +16,9 @@ drives the reference policies (scripted, never changing lanes, always left, rand
 
 :func:`hand_basis_run` asks what a good linear basis would need: it lays by hand onto default MAWB's start the
 structure the diagnosis names (:func:`lay_lane_structure`: the lane dimension resolved to the lanes, lane x distance
-conjunctions), freezes it and runs Sarsa with the defaults for the sweep's 20 episodes.
+conjunctions), freezes it and runs Sarsa with the defaults for the sweep's 20 episodes. :func:`cross_split_run`
+replaces, at one step of the default mode's run, every lane-blind distance function by its products with the lane
+functions (:meth:`~sb3_mawb.bases.growing.GrowingBasis.cross_split`, Q unchanged).
 """
 
 from __future__ import annotations
