@@ -16,7 +16,9 @@ drives the reference policies (scripted, never changing lanes, always left, rand
 
 :func:`hand_basis_run` asks what a good linear basis would need: it lays by hand onto default MAWB's start the
 structure the diagnosis names (:func:`lay_lane_structure`: the lane dimension resolved to the lanes, lane x distance
-conjunctions), freezes it and runs Sarsa with the defaults for the sweep's 20 episodes.
+conjunctions), freezes it and runs Sarsa with the defaults for the sweep's 20 episodes. :func:`cross_split_run`
+replaces, at one step of the default mode's run, every lane-blind distance function by its products with the lane
+functions (:meth:`~sb3_mawb.bases.growing.GrowingBasis.cross_split`, Q unchanged).
 """
 
 from __future__ import annotations
@@ -187,6 +189,22 @@ def lane_scale(n_lanes: int) -> int:
     return int(n_lanes).bit_length()
 
 
+def local_distances(basis: GrowingBasis, lane_atom: int) -> set[int]:
+    """The distance dimensions that bear on a lane function of the car's basis: ``d`` for the lanes ``d + 1`` within
+    one lane of a lane ``i`` in the function's support (lanes ``i - 1``, ``i``, ``i + 1``: the car ahead in the lane
+    each action leads to).
+
+    :param basis: the car's growing basis (lane coordinate last).
+    :param lane_atom: an atom of the lane dimension.
+    """
+    n_lanes = basis.n_dims - 1
+    _, _, scale, k = basis.atoms.key_of(lane_atom)
+    resolution = basis.atoms.resolution(0, scale)
+    low, high = basis.family.support
+    lanes = [i for i in range(1, n_lanes + 1) if k + low < i / (n_lanes + 1) * resolution < k + high]
+    return {d for i in lanes for d in (i - 2, i - 1, i) if 0 <= d < n_lanes}
+
+
 def lay_lane_structure(
     model: AdaptiveLinearSarsa, distance_scale: int = HAND_DISTANCE_SCALE, distance_atoms: bool = True
 ) -> dict[str, int]:
@@ -228,14 +246,10 @@ def lay_lane_structure(
         for tile in one_dimensional(n_lanes):
             sarsa.apply(basis.split(tile, 0), basis.capacity, basis.shrink)
     lane_atoms = sorted({basis.store.atoms_of(t)[0] for t in one_dimensional(n_lanes)})
-    resolution = basis.atoms.resolution(0, top)
-    low, high = basis.family.support
     translations = basis.family.translations(basis.atoms.resolution(0, distance_scale))
     growth = Growth()
     for a in lane_atoms:
-        k = int(basis.atoms.k[a])
-        lanes = [i for i in range(1, n_lanes + 1) if k + low < i / (n_lanes + 1) * resolution < k + high]
-        for dim in sorted({d for i in lanes for d in (i - 2, i - 1, i) if 0 <= d < n_lanes}):
+        for dim in sorted(local_distances(basis, a)):
             for kd in translations:
                 key = basis.store.canonical((a, basis.atoms.atom(dim, 0, distance_scale, int(kd))))
                 for owner in basis.owners:
@@ -277,6 +291,13 @@ def hand_basis_run(dims: int, run: int, distance_atoms: bool = True, mode: str =
 
 #: the lane scales of :func:`evidence_trace`'s lane x distance products: the start's (0) and finer lane functions
 EVIDENCE_LANE_SCALES = (0, 2, 4, 6)
+#: how :class:`ProductEvidence` centres its samples: not at all, ``interaction`` or ``disagreement``
+PRODUCT_KINDS = ("plain", "interaction", "disagreement")
+#: :func:`evidence_trace`'s products by default, ``(lane scale, kind)``: plain and interaction at every lane scale
+EVIDENCE_PRODUCTS = tuple((j, kind) for kind in PRODUCT_KINDS[:2] for j in EVIDENCE_LANE_SCALES)
+#: the products :func:`evidence_trace` watches for a cross-split (``--cross-split-evidence``): each kind at lane
+#: scales 2 and 4
+CROSS_SPLIT_PRODUCTS = tuple((j, kind) for kind in PRODUCT_KINDS for j in (2, 4))
 
 
 def scores_at(evidence: np.ndarray, confidence: float) -> np.ndarray:
@@ -325,22 +346,40 @@ class ProductEvidence:
     constant, so a lane function's own relevance shows in every product with it). The mean is of past samples only,
     so under no relevance the samples are still a martingale difference sequence and the test's boundary holds.
 
+    With ``disagreement`` a product is a child of a cross-split of the distance atom
+    (:meth:`~sb3_mawb.bases.growing.GrowingBasis.cross_split`) and its sample takes the lane function minus its
+    mean over the distance atom's earlier samples (weighted by the distance atom): the child's weight gradient
+    beyond its share of the parent's. The children's samples sum to zero at every step (the lane functions sum to a
+    constant), so they measure only whether the children's gradients disagree, which is the evidence that the
+    distance atom's weight should depend on the lane; every lane function counts where the distance atom is
+    active, and the boundary holds as for ``interaction``.
+
     :param basis: the car's growing basis (lane coordinate last), whose family the functions are of.
     :param scale: the lane functions' scale.
     :param n_actions: the actions (one evidence row each).
     :param interaction: centre the distance atom on its running mean over the lane function's samples.
+    :param disagreement: centre the lane function on its running mean over the distance atom's samples.
     """
 
-    def __init__(self, basis: GrowingBasis, scale: int, n_actions: int, interaction: bool = False) -> None:
+    def __init__(
+        self, basis: GrowingBasis, scale: int, n_actions: int, interaction: bool = False, disagreement: bool = False
+    ) -> None:
+        if interaction and disagreement:
+            raise ValueError(
+                "ProductEvidence centres either the distance atom (interaction) or the lane function (disagreement), "
+                "got both; pass one of them."
+            )
         self.family, self.n_lanes = basis.family, basis.n_dims - 1
         self.resolution = basis.atoms.resolution(0, scale)
         self.lane_translations = self.family.translations(self.resolution)
         self.distance_translations = self.family.translations(basis.atoms.resolution(0, 0))
         shape = (len(self.lane_translations), self.n_lanes, len(self.distance_translations), n_actions)
         self.T, self.S, self.Q = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-        self.interaction = bool(interaction)
+        self.interaction, self.disagreement = bool(interaction), bool(disagreement)
         #: per lane function, its samples so far and the sums of the distance atoms over them
         self.lane_samples, self.distance_sums = np.zeros(shape[0]), np.zeros(shape[:3])
+        #: per distance atom the sum of its values, per product the sum of the distance atom times the lane function
+        self.distance_weights, self.product_sums = np.zeros(shape[1:3]), np.zeros(shape[:3])
         low, high = self.family.support
         lanes = np.arange(1, self.n_lanes + 1) / (self.n_lanes + 1) * self.resolution  # lane i's lane coordinate
         inside = (self.lane_translations[:, None] + low < lanes) & (lanes < self.lane_translations[:, None] + high)
@@ -354,7 +393,8 @@ class ProductEvidence:
 
     def add(self, s: np.ndarray, action: int, centred: float) -> None:
         """Add the samples ``centred * L_k(lane) g_t(distance_d)`` of the products active at the scaled state ``s``
-        (with ``interaction``, ``g_t(distance_d)`` minus its mean over ``L_k``'s earlier samples).
+        (with ``interaction``, ``g_t(distance_d)`` minus its mean over ``L_k``'s earlier samples; with
+        ``disagreement``, ``L_k(lane)`` minus its mean over ``g_t``'s, for every ``k`` where ``g_t`` is active).
 
         :param s: the scaled state, lane coordinate last.
         :param action: the action taken.
@@ -364,6 +404,18 @@ class ProductEvidence:
         lane_values = np.array([float(self.family.atom(lane, self.resolution, int(k))[0]) for k in
                                 self.lane_translations])  # fmt: skip
         distance = np.stack([self.family.atom(s[:-1], 1, int(t)) for t in self.distance_translations], axis=1)
+        if self.disagreement:
+            seen = self.distance_weights > 0.0
+            share = np.divide(self.product_sums, self.distance_weights, out=np.zeros_like(self.product_sums),
+                              where=seen)  # fmt: skip
+            mean = np.where(seen, share, lane_values[:, None, None])  # a first sample is its own mean (0)
+            x = centred * distance * (lane_values[:, None, None] - mean)
+            self.T[..., action] += distance != 0.0
+            self.S[..., action] += x
+            self.Q[..., action] += x * x
+            self.distance_weights += distance
+            self.product_sums += lane_values[:, None, None] * distance
+            return
         for k in np.flatnonzero(lane_values):
             factor, on = distance, distance != 0.0
             if self.interaction:
@@ -442,27 +494,34 @@ def candidate_scores(basis: RuleBasis) -> dict[str, Any]:
     )  # fmt: skip
 
 
-def evidence_trace(dims: int, run: int, every: int = 2000, episodes: int | None = None) -> dict[str, Any]:
+def evidence_trace(
+    dims: int, run: int, every: int = 2000, episodes: int | None = None,
+    kinds: Sequence[tuple[int, str]] = EVIDENCE_PRODUCTS,
+) -> dict[str, Any]:  # fmt: skip
     """Run ``run`` of the sweep's default mode at ``dims`` dimensions and watch, every ``every`` adaptive steps,
     where the lane x distance conjunctions' evidence stands against the tuning-free boundary: the basis' own
-    candidates (:func:`candidate_scores`, measured as the rule measures them, in rotation) and, at each of
-    :data:`EVIDENCE_LANE_SCALES`, the products of :class:`ProductEvidence` fed every sample (keyed by the scale),
-    and the same with ``interaction`` (keyed ``"interaction <scale>"``). A score of 1 is the
-    boundary (docs/ALGORITHMS.md section 9). The basis' ``adapt`` is wrapped to see each step's state, action and
-    TD error; the run itself is the sweep's, to the weight.
+    candidates (:func:`candidate_scores`, measured as the rule measures them, in rotation) and the products of
+    :class:`ProductEvidence` fed every sample, one set per ``(lane scale, kind)`` of ``kinds`` (keyed by the scale
+    for ``"plain"``, else ``"<kind> <scale>"``). A score of 1 is the boundary (docs/ALGORITHMS.md section 9). The
+    basis' ``adapt`` is wrapped to see each step's state, action and TD error; the run itself is the sweep's, to the
+    weight.
 
     :param dims: the state dimensions (``n_lanes + 1``).
     :param run: the run's index (its seed is the sweep's).
     :param every: adaptive steps between two snapshots.
     :param episodes: episodes to run (default the sweep's 20).
+    :param kinds: the products, ``(lane scale, kind)`` with kind one of :data:`PRODUCT_KINDS`.
     """
     config = sweep("default", [dims])[0]
     model = make_model(config, task_seed(config, run))
     basis = model.policy.features_extractor.basis
     assert isinstance(basis, RuleBasis) and isinstance(model.action_space, spaces.Discrete)  # the default mode's
-    kinds = [(j, interaction) for interaction in (False, True) for j in EVIDENCE_LANE_SCALES]
-    products = [ProductEvidence(basis, j, int(model.action_space.n), interaction) for j, interaction in kinds]
-    names = [("interaction " if interaction else "") + str(j) for j, interaction in kinds]
+    unknown = sorted({kind for _, kind in kinds} - set(PRODUCT_KINDS))
+    if unknown:
+        raise ValueError(f"evidence_trace's kinds are {list(PRODUCT_KINDS)}, got {unknown}; pass those.")
+    products = [ProductEvidence(basis, j, int(model.action_space.n), kind == "interaction", kind == "disagreement")
+                for j, kind in kinds]  # fmt: skip
+    names = [str(j) if kind == "plain" else f"{kind} {j}" for j, kind in kinds]
     snapshots: list[dict[str, Any]] = []
 
     def snapshot(step: int) -> None:
@@ -478,3 +537,101 @@ def evidence_trace(dims: int, run: int, every: int = 2000, episodes: int | None 
     learn_episodes(model, episodes or config.protocol.episodes, [schedule, recorder])
     returns = [float(row[1]) for row in recorder.rows]
     return dict(dims=dims, run=run, returns=returns, conjunctions=int(basis.n_conjunctions), snapshots=snapshots)
+
+
+#: what :func:`cross_split_run` does after the hand cross-split: freeze the basis, or let default MAWB grow on
+CROSS_SPLIT_AFTER = ("frozen", "growing")
+
+
+def cross_split_distances(basis: GrowingBasis, lane_scale: int, far: bool = True) -> Growth:
+    """Cross-split (:meth:`~sb3_mawb.bases.growing.GrowingBasis.cross_split`) every live function of the car's
+    basis that holds no lane atom (the start's distance atoms and what splits made of them, chapter 5) into its
+    products with the lane functions at ``lane_scale``: every distance function's weight may then depend on the
+    lane, and no lane-blind one is left. Q is unchanged.
+
+    ``far=False`` then removes the products of a one-dimensional distance function with a lane function that does not
+    bear on it (:func:`local_distances`), as a rule that also pruned would; Q changes by their part.
+
+    :param basis: the car's growing basis (lane coordinate last).
+    :param lane_scale: the lane functions' scale.
+    :param far: keep the products of distances far from the lane function.
+    :return: every cross-split's change, in order.
+    """
+    lane = basis.n_dims - 1
+    growth = Growth()
+    for tile in basis.store.live_ids():
+        if all(int(basis.atoms.dim[a]) != lane for a in basis.store.atoms_of(int(tile))):
+            growth.extend(basis.cross_split(int(tile), lane, lane_scale))
+    if not far:
+        for tile in list(growth.added):
+            key = basis.store.atoms_of(tile)
+            if len(key) == 2 and int(basis.atoms.dim[key[0]]) not in local_distances(basis, key[1]):
+                basis.store.remove(tile)
+                growth.removed.append(tile)
+        basis.version += 1
+    return growth
+
+
+def cross_split_run(
+    dims: int, run: int, at_step: int, lane_scale: int = HAND_DISTANCE_SCALE, after: str = "frozen",
+    episodes: int | None = None, far: bool = True, restart_step: bool = False,
+) -> dict[str, Any]:  # fmt: skip
+    """Run ``run`` of the sweep's default mode at ``dims`` dimensions, and at adaptive step ``at_step`` cross-split
+    every distance function by hand (:func:`cross_split_distances`, applied by the learner as a rule's growth of that
+    step); then ``after``: freeze the basis, or keep default MAWB's growth. Until then the run is the sweep's. The
+    return of every episode, the functions, the step size at the end and the greedy policy driven once (seed
+    ``1000 + run``).
+
+    :param dims: the state dimensions (``n_lanes + 1``).
+    :param run: the run's index (its seed is the sweep's).
+    :param at_step: the adaptive step after whose own growth the distance functions are cross-split.
+    :param lane_scale: the lane functions' scale.
+    :param after: one of :data:`CROSS_SPLIT_AFTER`.
+    :param episodes: episodes to run (default the sweep's 20).
+    :param far: keep the products with distances far from the lane function (see :func:`cross_split_distances`).
+    :param restart_step: at the cross-split, set alpha bounds' step size (which only ever falls) back to its start,
+        the sweep's ``learning_rate``, as for a basis that began as the cross-split one.
+    """
+    if after not in CROSS_SPLIT_AFTER:
+        raise ValueError(f"after must be one of {list(CROSS_SPLIT_AFTER)}, got {after!r}.")
+    config = sweep("default", [dims])[0]
+    model = make_model(config, task_seed(config, run))
+    basis = model.policy.features_extractor.basis
+    assert isinstance(basis, RuleBasis)  # the default mode's
+    adapt, steps, made = basis.adapt, [0], {}
+
+    def crossed(
+        s: np.ndarray, query: AtomQuery, idx: np.ndarray, val: np.ndarray, own: np.ndarray, n: int, action: int,
+        delta: float,
+    ) -> Growth | None:  # fmt: skip
+        growth = adapt(s, query, idx, val, own, n, action, delta)
+        steps[0] += 1
+        if steps[0] == at_step:
+            before = basis.n_basis
+            change = cross_split_distances(basis, lane_scale, far)
+            pruned = len(set(change.added) & set(change.removed))
+            made.update(crossed=len(change.removed) - pruned, products=len(change.added) - pruned, pruned=pruned,
+                        n_basis_before=before)  # fmt: skip
+            if growth is None:
+                growth = change
+            else:
+                growth.extend(change)
+            if restart_step:
+                model.policy.features_extractor.sarsa.alpha = float(config.algorithm_kwargs["learning_rate"])
+            if after == "frozen":
+                basis.freeze()
+        return growth
+
+    basis.adapt = crossed  # type: ignore[method-assign]  # this measurement's runs only
+    recorder = EpisodeRecorder()
+    schedule = AdaptationSchedule(n_episodes=config.protocol.adaptive_episodes)
+    learn_episodes(model, episodes or config.protocol.episodes, [schedule, recorder])
+    returns = [float(row[1]) for row in recorder.rows]
+    return dict(
+        dims=dims, run=run, at_step=at_step, lane_scale=lane_scale, after=after, far=far, restart_step=restart_step,
+        returns=returns,
+        final=returns[-1],
+        last5=float(np.mean(returns[-5:])), n_basis=int(basis.n_basis), splits=int(basis.n_splits),
+        conjunctions=int(basis.n_conjunctions), alpha=float(model.alpha),
+        greedy=drive(dims - 1, greedy_policy(model), 1000 + run), **made,
+    )  # fmt: skip
