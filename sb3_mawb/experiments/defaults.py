@@ -129,6 +129,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "auto": dict(step_size="auto"),
     "alpha bounds": dict(step_size="alpha_bounds"),
     "auto start 0.01": dict(step_size="auto", auto_step_start=0.01),
+    "auto start 0.3": dict(step_size="auto", auto_step_start=0.3),
+    "auto start 1": dict(step_size="auto", auto_step_start=1.0),
     "recipe": {},
 }
 #: variants that train with a callback: the README's recipe, ``AdaptationSchedule()`` (adapt, then freeze)
