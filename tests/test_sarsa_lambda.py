@@ -13,6 +13,7 @@ from sb3_mawb import AdaptiveLinearSarsa
 from sb3_mawb.adaptation import RuleBasis
 from sb3_mawb.bases.active import ActiveSet
 from sb3_mawb.bases.base import Growth
+from sb3_mawb.bases.growable import packed, repacked, unpacked
 from sb3_mawb.sarsa.kernels import ACTION, BOOTSTRAP, END
 from sb3_mawb.sarsa.sarsa_lambda import SarsaLambda
 from sb3_mawb.wavelets import get_family
@@ -66,6 +67,7 @@ def test_step_equals_dense_sarsa_lambda_through_growth(per_action: bool) -> None
     sarsa.set_inputs(basis.shrink, np.zeros(2), np.ones(2))
     sarsa.configure(GAMMA, LAMBDA, 0.0, False, "alpha_bounds", ALPHA0, 1.0, 0.0, 1e4, 0.01)
     cur, nxt = ActiveSet(basis), ActiveSet(basis)
+    sarsa.attach([cur, nxt])
     w, e, alpha = np.zeros((basis.capacity, N_ACTIONS)), np.zeros((basis.capacity, N_ACTIONS)), ALPHA0
     uniforms = rng.random(4)
     obs = rng.random(2).astype(np.float32)
@@ -87,7 +89,7 @@ def test_step_equals_dense_sarsa_lambda_through_growth(per_action: bool) -> None
         end = rng.random() < 0.03
         mode = END if end else BOOTSTRAP
         uniforms = rng.random(4)
-        result = sarsa.step(0, obs, cur, a0, reward, nxt, mode, uniforms, 0)
+        result = sarsa.step(obs, cur, a0, reward, mode, uniforms, 0)
         assert result >= 0
         a1, delta, alpha_step = result // ACTION, sarsa.delta, sarsa.step_alpha
         # the dense Sarsa(lambda): delta, traces on a0, alpha bounds, w += alpha delta e, e *= gamma lambda
@@ -143,3 +145,54 @@ def test_packed_state_survives_save_and_load_exactly(tmp_path) -> None:
         m.learn(500, reset_num_timesteps=False)
     np.testing.assert_array_equal(theirs.weights, mine.weights)
     np.testing.assert_array_equal(theirs.log_alpha, mine.log_alpha)
+
+
+def test_repacked_rewrites_the_last_parts_in_place() -> None:
+    """The last int and float parts of packed arenas grow into the arenas' room without moving the parts before
+    them (views of those stay valid), and a rewrite that does not fit changes nothing."""
+    first, last = np.arange(3), np.array([7, 8])
+    weights, tail = np.array([[1.0, 2.0], [3.0, 4.0]]), np.array([5.0])
+    ints, floats = packed([first, last], [weights, tail], room=(2, 3))
+    assert ints.shape[0] == 1 + 4 * 4 + 5 + 2 and floats.shape[0] == 5 + 3
+    before = unpacked(ints, floats, 2, [1, 1, 2, 1])
+    assert repacked(ints, floats, 2, 1, [np.array([9, 10, 11, 12])], 3, [np.array([6.0, 7.0, 8.0])])
+    views = unpacked(ints, floats, 2, [1, 1, 2, 1])
+    np.testing.assert_array_equal(views[1], [9, 10, 11, 12])
+    np.testing.assert_array_equal(views[3], [6.0, 7.0, 8.0])
+    assert views[2].shape == (2, 2) and np.shares_memory(views[0], before[0])
+    np.testing.assert_array_equal(before[0], first)
+    np.testing.assert_array_equal(before[2], weights)  # the first parts where they were
+    # a part that is itself a view into the arena's tail is read before anything is written
+    assert repacked(ints, floats, 2, 1, [views[1][1:]], 3, [views[3][::-1]])
+    np.testing.assert_array_equal(unpacked(ints, floats, 2, [1], 1)[0], [10, 11, 12])
+    np.testing.assert_array_equal(unpacked(ints, floats, 2, [1], 3)[0], [8.0, 7.0, 6.0])
+    saved = ints.copy(), floats.copy()
+    assert not repacked(ints, floats, 2, 1, [np.arange(6)], 3, [np.zeros(1)])  # 6 ints do not fit in 5 entries
+    np.testing.assert_array_equal(ints, saved[0])
+    np.testing.assert_array_equal(floats, saved[1])
+    with pytest.raises(ValueError, match="the last parts of each arena"):
+        repacked(ints, floats, 2, 1, [np.arange(2)], 3, [np.zeros(1), np.zeros(1)])  # a part 4 does not exist
+
+
+def test_growth_places_the_active_sets_again_without_moving_the_weights() -> None:
+    """A MAWB run that grows within its capacity: the active sets keep their arrays in the learner's arenas, and
+    every growth rewrote the basis' search and the sets in place (the weights array stays the one of the start)."""
+    kwargs = dict(basis="mawb", split_tolerance=0.5, conjunction_tolerance=0.1)
+    model = AdaptiveLinearSarsa(
+        "WaveletPolicy", "MountainCar-v0", seed=1, policy_kwargs=dict(features_extractor_kwargs=kwargs)
+    )
+    start, capacity = model.basis.n_basis, model.basis.capacity
+    seen: list[np.ndarray] = []
+
+    def record(local: dict, _: dict) -> bool:
+        seen.append(model.extractor.sarsa.weights)
+        return True
+
+    model.learn(600, callback=record)
+    assert model.basis.n_basis > start + 20 and model.basis.capacity == capacity  # it grew, within its capacity
+    assert len(seen) == 600 and all(weights is seen[0] for weights in seen)
+    sarsa = model.extractor.sarsa
+    for slot in model._envs:
+        for active in (slot.cur, slot.nxt):
+            assert np.shares_memory(active.ints, sarsa.ints) and np.shares_memory(active.floats, sarsa.floats)
+            assert active.query is not None and np.shares_memory(active.query.ints, sarsa.ints)

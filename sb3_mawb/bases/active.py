@@ -32,7 +32,9 @@ class ActiveSet:
     then ``idx``, then ``own``, each ``max_active`` long) and :attr:`floats` (``s``, then ``val``). Owners are -1
     (shared by every action) unless an adaptive basis writes them. The set follows the basis' growth by itself:
     :meth:`refresh` (called by :meth:`fill` and by the learner before a step) resizes the buffers and takes the
-    basis' new kernel when :attr:`Basis.version` moved.
+    basis' new kernel when :attr:`Basis.version` moved. A learner that steps the set keeps its arenas and its
+    query's in its own (:meth:`place`), so that one transition enters compiled code with the learner's arenas
+    alone; a refresh that needs room gives the set arrays of its own again, until the learner places it anew.
 
     :param basis: the basis whose functions the set lists.
     """
@@ -44,6 +46,8 @@ class ActiveSet:
         self.ints = np.zeros(1, dtype=np.int64)
         self.floats = np.zeros(basis.n_dims)
         self.version = -1
+        #: the set's number among the sets of the learner whose arenas hold it (-1: none)
+        self.part = -1
         self.refresh()
 
     def _bind(self) -> None:
@@ -82,6 +86,22 @@ class ActiveSet:
         #: then the atom query's arenas (:data:`NO_QUERY` without atoms); one tuple, read once a step
         self.search = (kernel.kind, kernel.ints, kernel.floats, *query)
         self.version = basis.version
+
+    def place(self, part: int, search: tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+              ints: np.ndarray, floats: np.ndarray) -> None:  # fmt: skip
+        """Keep the fields in ``ints`` and ``floats`` and search with ``search`` (views into a learner's arenas that
+        hold copies of :attr:`ints`, :attr:`floats`, :attr:`search`'s arrays and the query's).
+
+        :param part: the set's number among the learner's sets.
+        :param search: ``(kind, basis ints, basis floats, query ints, query floats)``, as :attr:`search`.
+        :param ints: the copy of :attr:`ints`.
+        :param floats: the copy of :attr:`floats`.
+        """
+        self.part, self.search = part, search
+        self.ints, self.floats = ints, floats
+        self._bind()
+        if self.query is not None:
+            self.query.place(search[3], search[4])
 
     def fill(self) -> int:
         """Find the functions active at :attr:`s` (already scaled); return their count."""

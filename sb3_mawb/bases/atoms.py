@@ -296,6 +296,11 @@ class AtomQuery:
         """The number of atoms active in the last query."""
         return int(self.state[1])
 
+    def place(self, ints: np.ndarray, floats: np.ndarray) -> None:
+        """Keep the arenas in ``ints`` and ``floats`` (views into a learner's arenas holding copies of them)."""
+        self.ints, self.floats = ints, floats
+        self._bind()
+
     def ensure(self, n_atoms: int) -> None:
         """Room for ``n_atoms`` atoms."""
         if n_atoms > self.mark.shape[0]:

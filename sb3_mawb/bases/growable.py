@@ -51,7 +51,9 @@ def restored_rows(state: dict[str, Any], names: tuple[str, ...], dtype: type, n:
 PART = 4
 
 
-def packed(ints: list[np.ndarray], floats: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+def packed(
+    ints: list[np.ndarray], floats: list[np.ndarray], room: tuple[int, int] = (0, 0)
+) -> tuple[np.ndarray, np.ndarray]:
     """The arrays ``ints`` (int64) and ``floats`` (float64) copied into one int64 and one float64 arena.
 
     Entering compiled code costs about 120 ns an array argument, so a kernel that reads a dozen arrays takes two
@@ -61,6 +63,8 @@ def packed(ints: list[np.ndarray], floats: list[np.ndarray]) -> tuple[np.ndarray
 
     :param ints: integer arrays, in the order the kernel numbers them.
     :param floats: float arrays, numbered after ``ints``.
+    :param room: spare entries at the end of the int and the float arena, for :func:`repacked` to grow the last
+        parts into.
     """
     parts = [np.ascontiguousarray(a, dtype=np.int64) for a in ints] + [
         np.ascontiguousarray(a, dtype=np.float64) for a in floats
@@ -75,9 +79,52 @@ def packed(ints: list[np.ndarray], floats: list[np.ndarray]) -> tuple[np.ndarray
         shape = a.shape + (1,) * (3 - a.ndim)
         header[1 + PART * i : 1 + PART * (i + 1)] = (offsets[arena], *shape)
         offsets[arena] += a.size
-    int_arena = np.concatenate([header] + [a.ravel() for a in parts[: len(ints)]])
-    float_arena = np.concatenate([np.zeros(0)] + [a.ravel() for a in parts[len(ints) :]])
+    int_arena = np.concatenate([header] + [a.ravel() for a in parts[: len(ints)]] + [np.zeros(room[0], np.int64)])
+    float_arena = np.concatenate([np.zeros(0)] + [a.ravel() for a in parts[len(ints) :]] + [np.zeros(room[1])])
     return int_arena, float_arena
+
+
+def repacked(
+    int_arena: np.ndarray, float_arena: np.ndarray, n_ints: int, first_int: int, ints: list[np.ndarray],
+    first_float: int, floats: list[np.ndarray],
+) -> bool:  # fmt: skip
+    """Write ``ints`` as the int parts from ``first_int`` on and ``floats`` as the float parts from ``first_float``
+    on (the last parts of each :func:`packed` arena, so the same number of them), in place, when they fit in the
+    arenas; return whether they did (else nothing changed and the caller packs afresh). The parts before them stay
+    where they are, so their views stay valid: a learner rewrites what changes when a basis grows without copying
+    its weights. The arrays may be views into these arenas (they are copied out before anything is written).
+
+    :param int_arena: the int arena (with its header).
+    :param float_arena: the float arena.
+    :param n_ints: how many parts are integer (they come first).
+    :param first_int: the number of the first int part to rewrite.
+    :param ints: its new contents and those of the int parts after it.
+    :param first_float: the number of the first float part to rewrite (float parts are numbered after the ints).
+    :param floats: its new contents and those of the float parts after it.
+    """
+    n_parts = int(int_arena[0])
+    if first_int + len(ints) != n_ints or first_float + len(floats) != n_parts or first_float < n_ints:
+        raise ValueError(
+            f"repacked rewrites the last parts of each arena: int parts {first_int}.. of {n_ints} and float parts "
+            f"{first_float}.. of {n_ints}..{n_parts - 1}, so {n_ints - first_int} int and {n_parts - first_float} "
+            f"float arrays; got {len(ints)} and {len(floats)}. Pass the arrays of every part from the first one on."
+        )
+    todo = []
+    for arena, first, parts, dtype in (
+        (int_arena, first_int, ints, np.int64), (float_arena, first_float, floats, np.float64),
+    ):  # fmt: skip
+        start = int(int_arena[1 + PART * first])
+        data = np.concatenate([np.zeros(0, dtype)] + [np.asarray(a, dtype=dtype).ravel() for a in parts])
+        if start + data.shape[0] > arena.shape[0]:
+            return False
+        todo.append((arena, first, start, parts, data))
+    for arena, first, start, parts, data in todo:
+        arena[start : start + data.shape[0]] = data
+        for i, a in enumerate(parts):
+            h = 1 + PART * (first + i)
+            int_arena[h : h + PART] = (start, *(a.shape + (1,) * (3 - a.ndim)))
+            start += a.size
+    return True
 
 
 @njit(cache=True)
@@ -104,16 +151,17 @@ def part3(arena, header, i):  # pragma: no cover - compiled
     return np.lib.stride_tricks.as_strided(part1(arena, header, i), (d0, d1, d2), (d1 * d2 * size, d2 * size, size))
 
 
-def unpacked(ints: np.ndarray, floats: np.ndarray, n_ints: int, ndims: list[int]) -> list[np.ndarray]:
+def unpacked(ints: np.ndarray, floats: np.ndarray, n_ints: int, ndims: list[int], first: int = 0) -> list[np.ndarray]:
     """The parts of :func:`packed` arenas as numpy views, for the owner of the arenas to read and write.
 
     :param ints: the int arena (with its header).
     :param floats: the float arena.
     :param n_ints: how many parts are integer (they come first).
-    :param ndims: the number of axes of each part.
+    :param ndims: the number of axes of each part, from part ``first`` on.
+    :param first: the number of the first part to view.
     """
     views = []
-    for i, ndim in enumerate(ndims):
+    for i, ndim in enumerate(ndims, start=first):
         offset, d0, d1, d2 = (int(x) for x in ints[1 + PART * i : 1 + PART * (i + 1)])
         arena = ints if i < n_ints else floats
         views.append(arena[offset : offset + d0 * d1 * d2].reshape((d0, d1, d2)[:ndim]))

@@ -95,7 +95,7 @@ def floor_rate(make: Callable[[], AdaptiveLinearSarsa], steps: int, seed: int) -
         )
     sarsa = SarsaLambda(basis.capacity, int(model.action_space.n))  # type: ignore[attr-defined]
     sarsa.set_inputs(basis.shrink, scaler.low, scaler.inv_range)
-    cur, nxt = ActiveSet(basis), ActiveSet(basis)
+    sarsa.attach([ActiveSet(basis), ActiveSet(basis)])
     uniforms = np.zeros(4)
     assert model.env is not None
     env, actions = random_vecenv(model.env.envs[0].spec.id, steps, seed)  # type: ignore[attr-defined]
@@ -103,11 +103,7 @@ def floor_rate(make: Callable[[], AdaptiveLinearSarsa], steps: int, seed: int) -
     callback.init_callback(model)
 
     def enter(obs: np.ndarray) -> int:
-        kind, b_ints, b_floats, q_ints, q_floats = nxt.search  # as SarsaLambda.step reads it, once a step
-        return _enter(
-            obs, kind, b_ints, b_floats, q_ints, q_floats, cur.ints, cur.floats, nxt.ints, nxt.floats, sarsa.ints,
-            sarsa.floats, 0, 0, -1.0, 1, uniforms, 0,
-        )  # fmt: skip
+        return _enter(obs, sarsa.ints, sarsa.floats, uniforms, 0, 0, -1.0, 1, 0)
 
     enter(np.zeros(basis.n_dims, dtype=np.float32))  # compile outside the timed part
     start = clock()

@@ -230,22 +230,43 @@ BOOTSTRAP, END, FOUND = 1, 2, 4
 #: (:data:`DIVERGED`, no weight written). One integer: a tuple costs more to return than the step's arithmetic
 CLIPPED, ALPHA_MOVED, ACTION = 1, 2, 4
 NOT_FINITE, DIVERGED = -1, -2
-#: the learner's float parts after the trace values' (``4 n_envs`` int parts come first, one value part per env)
+#: the learner's int parts: the layout (its entries ``M_*``: the number of environments, of active sets and the
+#: kind of the basis' search), per environment four trace parts (ids, actions, ``pos``, count), the basis' search
+#: ints, then per active set its ints and its atom query's ints
+META, M_ENVS, M_SETS, M_KIND = 0, 0, 1, 2
+#: the learner's float parts, numbered from the first after the int parts: these, one trace value part per
+#: environment, the basis' search floats, then per active set its floats and its atom query's floats
 P_PARAMS, P_WEIGHTS, P_LOG_ALPHA, P_H, P_ETA, P_XHAT, P_SHRINK, P_LOW, P_INV_RANGE, P_Q, P_VALUES = range(11)
 
 
 @njit(cache=True)
-def _n_envs(l_ints):  # pragma: no cover - compiled
-    """The number of environments of the learner's arenas (``5 n_envs + 10`` parts)."""
-    return (l_ints[0] - P_VALUES) // 5
+def _float_base(l_ints):  # pragma: no cover - compiled
+    """The number of the learner's first float part (after ``2 + 4 n_envs + 2 n_sets`` int parts)."""
+    meta = part1(l_ints, l_ints, META)
+    return 2 + 4 * meta[M_ENVS] + 2 * meta[M_SETS]
 
 
 @njit(cache=True)
-def _scale_and_find(obs, kind, b_ints, b_floats, q_ints, q_floats, set_ints, set_floats, l_ints, l_floats):
-    # pragma: no cover - compiled
-    """Scale the raw observation ``obs`` into the active set's ``s`` and find its active functions; return
-    :func:`~sb3_mawb.bases.scaling.scale_into`'s clip flag (-1: not finite, nothing found)."""
-    base = 4 * _n_envs(l_ints)
+def _active_set(l_ints, l_floats, j):  # pragma: no cover - compiled
+    """Active set ``j``'s ``(count and ids and owners, s and values)`` parts and its query's ``(ints, floats)``."""
+    meta = part1(l_ints, l_ints, META)
+    n_envs = meta[M_ENVS]
+    i = 2 + 4 * n_envs + 2 * j
+    f = _float_base(l_ints) + P_VALUES + n_envs + 1 + 2 * j
+    return (
+        part1(l_ints, l_ints, i), part1(l_floats, l_ints, f), part1(l_ints, l_ints, i + 1),
+        part1(l_floats, l_ints, f + 1),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _scale_and_find(obs, l_ints, l_floats, set_ints, set_floats, q_ints, q_floats):  # pragma: no cover - compiled
+    """Scale the raw observation ``obs`` into the active set's ``s`` and find its active functions with the basis'
+    search in the learner's arenas; return :func:`~sb3_mawb.bases.scaling.scale_into`'s clip flag (-1: not finite,
+    nothing found)."""
+    meta = part1(l_ints, l_ints, META)
+    n_envs = meta[M_ENVS]
+    base = _float_base(l_ints)
     low = part1(l_floats, l_ints, base + P_LOW)
     d = low.shape[0]
     m = (set_ints.shape[0] - 1) // 2
@@ -253,23 +274,24 @@ def _scale_and_find(obs, kind, b_ints, b_floats, q_ints, q_floats, set_ints, set
     clipped = scale_into(obs, low, part1(l_floats, l_ints, base + P_INV_RANGE), s)
     if clipped >= 0:
         set_ints[0] = active_functions(
-            kind, s, b_ints, b_floats, q_ints, q_floats, set_ints[1 : 1 + m], set_floats[d:], set_ints[1 + m :]
-        )
+            meta[M_KIND], s, part1(l_ints, l_ints, 1 + 4 * n_envs), part1(l_floats, l_ints, base + P_VALUES + n_envs),
+            q_ints, q_floats, set_ints[1 : 1 + m], set_floats[d:], set_ints[1 + m :],
+        )  # fmt: skip
     return clipped
 
 
 @njit(cache=True)
-def first_action(obs, kind, b_ints, b_floats, q_ints, q_floats, set_ints, set_floats, l_ints, l_floats, uniforms, u):
-    # pragma: no cover - compiled
-    """The first state of an episode: scale ``obs`` into the active set, find its functions, and the epsilon-greedy
-    action from ``uniforms[u], uniforms[u + 1]``; return ``(action, clip flag)`` (flag -1: not finite, no action).
-    With ``kind == KERNEL_NONE`` the set was filled before the call."""
+def first_action(obs, l_ints, l_floats, uniforms, j, u):  # pragma: no cover - compiled
+    """The first state of an episode: scale ``obs`` into the learner's active set ``j``, find its functions, and
+    the epsilon-greedy action from ``uniforms[u], uniforms[u + 1]``; return ``(action, clip flag)`` (flag -1: not
+    finite, no action). With a basis' search of kind ``KERNEL_NONE`` the set was filled before the call."""
+    set_ints, set_floats, q_ints, q_floats = _active_set(l_ints, l_floats, j)
     clipped = 0
-    if kind != KERNEL_NONE:
-        clipped = _scale_and_find(obs, kind, b_ints, b_floats, q_ints, q_floats, set_ints, set_floats, l_ints, l_floats)
+    if part1(l_ints, l_ints, META)[M_KIND] != KERNEL_NONE:
+        clipped = _scale_and_find(obs, l_ints, l_floats, set_ints, set_floats, q_ints, q_floats)
         if clipped < 0:
             return 0, clipped
-    base = 4 * _n_envs(l_ints)
+    base = _float_base(l_ints)
     m = (set_ints.shape[0] - 1) // 2
     d = part1(l_floats, l_ints, base + P_LOW).shape[0]
     params = part1(l_floats, l_ints, base + P_PARAMS)
@@ -281,32 +303,32 @@ def first_action(obs, kind, b_ints, b_floats, q_ints, q_floats, set_ints, set_fl
 
 
 @njit(cache=True)
-def transition(
-    obs, kind, b_ints, b_floats, q_ints, q_floats, cur_ints, cur_floats, nxt_ints, nxt_floats, l_ints, l_floats, env,
-    a0, reward, mode, uniforms, u,
-):  # pragma: no cover - compiled  # fmt: skip
-    """One transition ``(s, a0, reward, s')`` of environment ``env`` in one compiled call (section 2.3.1): scale
-    ``obs`` (s') and find its active functions into the next active set (unless ``mode`` says s' was found, or
-    there is no s' to bootstrap from), the epsilon-greedy ``a'`` at s' from ``uniforms[u], uniforms[u + 1]``, then
+def transition(obs, l_ints, l_floats, uniforms, cur, a0, reward, mode, u):  # pragma: no cover - compiled
+    """One transition ``(s, a0, reward, s')`` in one compiled call (section 2.3.1): s is the learner's active set
+    ``cur``, s' goes into the other set of its pair (``cur ^ 1``; the pair ``cur // 2`` is the environment's, whose
+    traces learn). Scale ``obs`` (s') and find its active functions (unless ``mode`` says s' was found, or there
+    is no s' to bootstrap from), the epsilon-greedy ``a'`` at s' from ``uniforms[u], uniforms[u + 1]``, then
     :func:`sarsa_step`. Return ``a' * ACTION`` plus the flags :data:`CLIPPED` and :data:`ALPHA_MOVED`, or
     :data:`NOT_FINITE` (``obs`` is not finite, nothing changed) or :data:`DIVERGED` (no weight written); the TD
     error and step size go to the parameter block (``DELTA``, ``STEP_ALPHA``; ``ALPHA`` too when the update was
     written, and the sums ``TD_ABS_SUM``, ``TD_COUNT``).
 
-    The arguments are the next set's basis kernel (``kind``, ``b_ints``, ``b_floats``) and atom query
-    (``q_ints``, ``q_floats``), the two active sets' arenas, and the learner's
-    (:class:`~sb3_mawb.sarsa.sarsa_lambda.SarsaLambda`): entering compiled code costs per argument, so every
-    array the step reads is in one of these ten.
+    Everything the step reads but ``obs`` and the uniforms lives in the learner's two arenas
+    (:class:`~sb3_mawb.sarsa.sarsa_lambda.SarsaLambda`: its state, the basis' search, the active sets and their
+    atom queries): entering compiled code costs per argument, about 120 ns an array.
     """
-    base = 4 * _n_envs(l_ints)
+    env = cur >> 1
+    base = _float_base(l_ints)
     params = part1(l_floats, l_ints, base + P_PARAMS)
     alpha = params[ALPHA]
     bootstrap = (mode & BOOTSTRAP) != 0
+    cur_ints, cur_floats, _, _ = _active_set(l_ints, l_floats, cur)
+    nxt_ints, nxt_floats, q_ints, q_floats = _active_set(l_ints, l_floats, cur ^ 1)
     clipped = 0
     if not bootstrap:
         nxt_ints[0] = 0
     elif (mode & FOUND) == 0:
-        clipped = _scale_and_find(obs, kind, b_ints, b_floats, q_ints, q_floats, nxt_ints, nxt_floats, l_ints, l_floats)
+        clipped = _scale_and_find(obs, l_ints, l_floats, nxt_ints, nxt_floats, q_ints, q_floats)
         if clipped < 0:
             return NOT_FINITE
     d = part1(l_floats, l_ints, base + P_LOW).shape[0]
@@ -322,7 +344,7 @@ def transition(
             weights, idx1, val1, own1, n1, params[EPSILON], uniforms[u], uniforms[u + 1],
             part1(l_floats, l_ints, base + P_Q),
         )  # fmt: skip
-    t = 4 * env
+    t = 1 + 4 * env
     delta, step_alpha, ok = sarsa_step(
         weights, part1(l_floats, l_ints, base + P_SHRINK), part1(l_ints, l_ints, t), part1(l_ints, l_ints, t + 1),
         part1(l_floats, l_ints, base + P_VALUES + env), part2(l_ints, l_ints, t + 2), part1(l_ints, l_ints, t + 3),

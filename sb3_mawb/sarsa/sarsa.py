@@ -388,7 +388,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
             if u + 2 > UNIFORM_BLOCK:
                 u = self._uniform_index()
         a0 = self._next_action[k]  # type: ignore[index]
-        result = self._sarsa.step(k, obs, cur, a0, reward, nxt, mode, self._uniforms, u)
+        result = self._sarsa.step(obs, cur, a0, reward, mode, self._uniforms, u)
         if result < 0:
             if result == NOT_FINITE:
                 self._count_clipped(-1, obs, where)
@@ -493,6 +493,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         )  # fmt: skip
         sarsa.set_n_envs(n_envs)
         self._envs = [EnvSlot(self.basis) for _ in range(n_envs)]
+        sarsa.attach([active for slot in self._envs for active in (slot.cur, slot.nxt)])
         self._env_ids = range(n_envs)
         self._actions = np.zeros(n_envs, dtype=np.int64)
         self._action_offset = int(self.action_space.start)  # type: ignore[attr-defined]

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from sb3_mawb.bases.active import ActiveSet
-from sb3_mawb.bases.base import Growth
-from sb3_mawb.bases.growable import grown, packed, unpacked
+from sb3_mawb.bases.base import NO_KERNEL, Growth
+from sb3_mawb.bases.growable import grown, packed, repacked, unpacked
 from sb3_mawb.sarsa.kernels import (
     ALPHA,
     ALPHA_BOUNDS,
@@ -15,6 +15,7 @@ from sb3_mawb.sarsa.kernels import (
     EPSILON,
     GAMMA,
     LAMBDA,
+    M_KIND,
     META_STEP,
     N_PARAMS,
     P_VALUES,
@@ -108,12 +109,15 @@ class SarsaLambda:
     is first active, and AutoTIDBD's ``h`` and ``eta``, docs/ALGORITHMS.md section 5), and the step: :meth:`step`
     learns one transition and :meth:`apply` applies a basis' growth. Nobody else reads its arrays.
 
-    Everything lives in two arenas (:func:`~sb3_mawb.bases.growable.packed`): ints (per environment the trace
-    entries' ids, actions, ``pos`` and count) and floats (the parameters, weights, step sizes, the basis' step
-    divisors, the scaler's bounds, a Q scratch and per environment the trace values), so that one transition is one
-    compiled call (:func:`~sb3_mawb.sarsa.kernels.transition`) with ten arrays, whatever the basis. Before it
-    steps, :meth:`configure` sets the hyperparameters and :meth:`set_inputs` the basis' step divisors and the
-    scaler's bounds.
+    Everything lives in two arenas (:func:`~sb3_mawb.bases.growable.packed`): ints (the layout, per environment
+    the trace entries' ids, actions, ``pos`` and count, the basis' search, and the active sets it steps with their
+    atom queries, :meth:`attach`) and floats (the parameters, weights, step sizes, the basis' step divisors, the
+    scaler's bounds, a Q scratch, per environment the trace values, then the search's and the sets' floats), so
+    that one transition is one compiled call (:func:`~sb3_mawb.sarsa.kernels.transition`) with four arrays,
+    whatever the basis. When the basis grows, the search and the sets are written again at the arenas' end, in
+    place while they fit (the weights and traces do not move). Before it steps, :meth:`configure` sets the
+    hyperparameters, :meth:`set_inputs` the basis' step divisors and the scaler's bounds and :meth:`attach` the
+    active sets.
 
     A function owned by one action (a per-action adaptive basis, section 5.3) keeps weight 0 for every other action;
     Sarsa never puts a trace there, and :meth:`apply` moves whole rows, so the invariant holds through growth. Bases
@@ -130,6 +134,8 @@ class SarsaLambda:
         self.step_sizes = bool(step_sizes)
         capacity = int(capacity)
         auto = (capacity, self.n_actions) if self.step_sizes else (1, 1)
+        self._sets: list[ActiveSet] = []
+        self._version = -1
         self._pack(
             traces=[empty_traces(capacity, self.n_actions)],
             params=np.zeros(N_PARAMS),
@@ -147,24 +153,85 @@ class SarsaLambda:
         self, traces: list[tuple[np.ndarray, ...]], params: np.ndarray, weights: np.ndarray, log_alpha: np.ndarray,
         h: np.ndarray, eta: np.ndarray, xhat: np.ndarray, shrink: np.ndarray, low: np.ndarray, inv_range: np.ndarray,
     ) -> None:  # fmt: skip
-        """Copy the state into fresh arenas and point every field at its part (the layout of
-        :func:`~sb3_mawb.sarsa.kernels.transition`: per env four int parts; then the float parts in ``P_*`` order
-        and one value part per env)."""
+        """Copy the state, the basis' search and the held active sets into fresh arenas, with room at their ends
+        for the search and sets to double, and point every field at its part (the layout of
+        :func:`~sb3_mawb.sarsa.kernels.transition`: ``META``, per env four int parts, the search's and sets' int
+        parts; then the float parts in ``P_*`` order, one value part per env, the search's and sets' floats)."""
         n_envs = len(traces)
-        int_parts = [a for ids, actions, pos, count, _ in traces for a in (ids, actions, pos, count)]
+        search_ints, search_floats, kind = self._search_parts()
+        meta = np.array([n_envs, len(self._sets), kind])
+        int_parts = [meta] + [a for ids, actions, pos, count, _ in traces for a in (ids, actions, pos, count)]
         float_parts = [params, weights, log_alpha, h, eta, xhat, shrink, low, inv_range, np.zeros(self.n_actions)]
         float_parts += [values for *_, values in traces]
-        self.ints, self.floats = packed(int_parts, float_parts)
-        ndims = [1, 1, 2, 1] * n_envs + [1, 2, 2, 2, 2, 1, 1, 1, 1, 1] + [1] * n_envs
-        views = unpacked(self.ints, self.floats, 4 * n_envs, ndims)
-        base = 4 * n_envs
+        room = (sum(a.size for a in search_ints), sum(a.size for a in search_floats))
+        self.ints, self.floats = packed(int_parts + search_ints, float_parts + search_floats, room)
+        self._n_int_parts = len(int_parts) + len(search_ints)
+        ndims = [1] + [1, 1, 2, 1] * n_envs + [1, 2, 2, 2, 2, 1, 1, 1, 1, 1] + [1] * n_envs
+        views = unpacked(self.ints, self.floats, self._n_int_parts, ndims[: len(int_parts)])
+        views += unpacked(self.ints, self.floats, self._n_int_parts, ndims[len(int_parts) :], self._n_int_parts)
+        self._meta = views[0]
+        base = 1 + 4 * n_envs
         self.params, self.weights, self.log_alpha, self.h, self.eta, self.xhat = views[base : base + 6]
         self._shrink, self._low, self._inv_range, self._q = views[base + 6 : base + P_VALUES]
         self.params[UNIT_SHRINK] = float(np.all(shrink == 1.0))
         self.trace_sets = [
-            TraceStore(0, self.n_actions, (*views[4 * k : 4 * k + 4], views[base + P_VALUES + k]))
+            TraceStore(0, self.n_actions, (*views[1 + 4 * k : 5 + 4 * k], views[base + P_VALUES + k]))
             for k in range(n_envs)
         ]
+        self._place_sets(search_ints, search_floats, kind)
+
+    def _search_parts(self) -> tuple[list[np.ndarray], list[np.ndarray], int]:
+        """The basis' search (its kernel's ints and floats) and every held set's arrays and its query's, each set
+        refreshed first: ``(int parts, float parts, kind)`` as the arenas' last parts hold them."""
+        for active in self._sets:
+            active.refresh()
+        kind, b_ints, b_floats = self._sets[0].search[:3] if self._sets else NO_KERNEL
+        ints, floats = [b_ints], [b_floats]
+        for active in self._sets:
+            ints += [active.ints, active.search[3]]
+            floats += [active.floats, active.search[4]]
+        self._version = self._sets[0].basis.version if self._sets else -1
+        return ints, floats, kind
+
+    def _place_sets(self, ints: list[np.ndarray], floats: list[np.ndarray], kind: int) -> None:
+        """Point every held set at its parts of the arenas (which hold ``ints`` and ``floats`` from the search's
+        first int part and its first float part on)."""
+        first_int = 1 + 4 * len(self.trace_sets)
+        int_views = unpacked(self.ints, self.floats, self._n_int_parts, [1] * len(ints), first_int)
+        first_float = self._n_int_parts + P_VALUES + len(self.trace_sets)
+        float_views = unpacked(self.ints, self.floats, self._n_int_parts, [1] * len(floats), first_float)
+        for j, active in enumerate(self._sets):
+            search = (kind, int_views[0], float_views[0], int_views[2 + 2 * j], float_views[2 + 2 * j])
+            active.place(j, search, int_views[1 + 2 * j], float_views[1 + 2 * j])
+
+    def _place(self) -> None:
+        """Follow the basis' growth: write the search and the sets again at the arenas' end (in place when they fit,
+        else everything into fresh arenas)."""
+        ints, floats, kind = self._search_parts()
+        n_envs = len(self.trace_sets)
+        first_float = self._n_int_parts + P_VALUES + n_envs
+        if repacked(self.ints, self.floats, self._n_int_parts, 1 + 4 * n_envs, ints, first_float, floats):
+            self._meta[M_KIND] = kind
+            self._place_sets(ints, floats, kind)
+        else:
+            self._repack()
+
+    def attach(self, sets: list[ActiveSet]) -> None:
+        """Step with these active sets: s and s' of environment ``k`` are sets ``2k`` and ``2k + 1`` (which is
+        which swaps as the learner goes; :meth:`step` names the set of s). From now on they keep their arrays in
+        this object's arenas.
+
+        :param sets: two sets per environment, of the basis this object learns the weights of.
+        """
+        if len(sets) != 2 * len(self.trace_sets):
+            raise ValueError(
+                f"attach takes two active sets per environment ({2 * len(self.trace_sets)} for "
+                f"{len(self.trace_sets)}), got {len(sets)}; call set_n_envs first."
+            )
+        for active in self._sets:
+            active.part = -1
+        self._sets = list(sets)
+        self._repack()
 
     def _repack(self, n_envs: int | None = None, capacity: int | None = None, shrink: np.ndarray | None = None,
                 low: np.ndarray | None = None, inv_range: np.ndarray | None = None) -> None:  # fmt: skip
@@ -275,6 +342,9 @@ class SarsaLambda:
     def set_n_envs(self, n: int) -> None:
         """Keep ``n`` trace stores, one per environment: the first ``n`` stay, new ones start with no trace."""
         if n != len(self.trace_sets):
+            for active in self._sets:
+                active.part = -1
+            self._sets = []
             self._repack(n_envs=int(n))
 
     def apply(self, growth: Growth, capacity: int, shrink: np.ndarray | None = None) -> None:
@@ -301,28 +371,27 @@ class SarsaLambda:
                 self.eta[added] = 0.0
 
     def first_action(self, obs: np.ndarray, active: ActiveSet, uniforms: np.ndarray, u: int) -> tuple[int, int]:
-        """Scale ``obs`` into ``active``, find its functions (unless its basis has no compiled search: then it was
-        filled) and choose the epsilon-greedy action with ``uniforms[u], uniforms[u + 1]``; return ``(action, clip
-        flag)`` (see :func:`~sb3_mawb.sarsa.kernels.first_action`)."""
-        active.refresh()
-        return first_action(obs, *active.search, active.ints, active.floats, self.ints, self.floats, uniforms, u)
+        """Scale ``obs`` into ``active`` (one of the :meth:`attach`-ed sets), find its functions (unless its basis
+        has no compiled search: then it was filled) and choose the epsilon-greedy action with ``uniforms[u],
+        uniforms[u + 1]``; return ``(action, clip flag)`` (see :func:`~sb3_mawb.sarsa.kernels.first_action`)."""
+        if active.part < 0 or self._sets[active.part] is not active:
+            raise ValueError("first_action takes one of the active sets given to attach; attach the sets first.")
+        if self._version != active.basis.version:
+            self._place()
+        return first_action(obs, self.ints, self.floats, uniforms, active.part, u)
 
     def step(
-        self, env: int, obs: np.ndarray, cur: ActiveSet, a0: int, reward: float, nxt: ActiveSet, mode: int,
-        uniforms: np.ndarray, u: int,
-    ) -> int:  # fmt: skip
-        """Learn environment ``env``'s transition ``(s, a0, reward, s')`` with ``s`` in ``cur`` and the raw ``obs``
-        of s' (found into ``nxt``, refreshed first if the basis grew); return ``a' * ACTION`` plus flags, or a
-        negative code (:func:`~sb3_mawb.sarsa.kernels.transition`, whose ``mode`` bits say whether to bootstrap,
-        whether the episode ends and whether ``nxt`` is already filled); :attr:`delta` and :attr:`step_alpha` are
-        the step's TD error and step size."""
-        if nxt.version != nxt.basis.version:
-            nxt.refresh()
-        kind, b_ints, b_floats, q_ints, q_floats = nxt.search
-        return transition(
-            obs, kind, b_ints, b_floats, q_ints, q_floats, cur.ints, cur.floats, nxt.ints, nxt.floats, self.ints,
-            self.floats, env, a0, reward, mode, uniforms, u,
-        )  # fmt: skip
+        self, obs: np.ndarray, cur: ActiveSet, a0: int, reward: float, mode: int, uniforms: np.ndarray, u: int
+    ) -> int:
+        """Learn the transition ``(s, a0, reward, s')`` of the environment whose pair of :meth:`attach`-ed sets
+        holds ``cur`` (the set of s) with the raw ``obs`` of s' (found into the pair's other set); return ``a' *
+        ACTION`` plus flags, or a negative code (:func:`~sb3_mawb.sarsa.kernels.transition`, whose ``mode`` bits
+        say whether to bootstrap, whether the episode ends and whether s' is already found); :attr:`delta` and
+        :attr:`step_alpha` are the step's TD error and step size. After the basis grew, the sets are placed anew
+        first."""
+        if self._version != cur.basis.version:
+            self._place()
+        return transition(obs, self.ints, self.floats, uniforms, cur.part, a0, reward, mode, u)
 
     def q_values(self, idx: np.ndarray, val: np.ndarray, own: np.ndarray, n: int, out: np.ndarray) -> np.ndarray:
         """``Q(s, .)`` into ``out`` from the active functions of s (ids, values, owners)."""
