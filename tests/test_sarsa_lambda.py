@@ -176,7 +176,8 @@ def test_repacked_rewrites_the_last_parts_in_place() -> None:
 
 def test_growth_places_the_active_sets_again_without_moving_the_weights() -> None:
     """A MAWB run that grows within its capacity: the active sets keep their arrays in the learner's arenas, and
-    every growth rewrote the basis' search and the sets in place (the weights array stays the one of the start)."""
+    every growth (and the next ``learn``) rewrote the basis' search and the sets in place (the weights array stays
+    the one of the start)."""
     kwargs = dict(basis="mawb", split_tolerance=0.5, conjunction_tolerance=0.1)
     model = AdaptiveLinearSarsa(
         "WaveletPolicy", "MountainCar-v0", seed=1, policy_kwargs=dict(features_extractor_kwargs=kwargs)
@@ -191,6 +192,8 @@ def test_growth_places_the_active_sets_again_without_moving_the_weights() -> Non
     model.learn(600, callback=record)
     assert model.basis.n_basis > start + 20 and model.basis.capacity == capacity  # it grew, within its capacity
     assert len(seen) == 600 and all(weights is seen[0] for weights in seen)
+    model.learn(10, reset_num_timesteps=False)  # another learn attaches new sets where the old ones were
+    assert model.extractor.sarsa.weights is seen[0]
     sarsa = model.extractor.sarsa
     for slot in model._envs:
         for active in (slot.cur, slot.nxt):

@@ -219,7 +219,8 @@ class SarsaLambda:
     def attach(self, sets: list[ActiveSet]) -> None:
         """Step with these active sets: s and s' of environment ``k`` are sets ``2k`` and ``2k + 1`` (which is
         which swaps as the learner goes; :meth:`step` names the set of s). From now on they keep their arrays in
-        this object's arenas.
+        this object's arenas (written where the sets before them were when there are as many, so another
+        ``learn`` does not copy the weights).
 
         :param sets: two sets per environment, of the basis this object learns the weights of.
         """
@@ -228,10 +229,14 @@ class SarsaLambda:
                 f"attach takes two active sets per environment ({2 * len(self.trace_sets)} for "
                 f"{len(self.trace_sets)}), got {len(sets)}; call set_n_envs first."
             )
+        same = len(sets) == len(self._sets)
         for active in self._sets:
             active.part = -1
         self._sets = list(sets)
-        self._repack()
+        if same:  # the arenas' layout stands (another learn): write the new sets in place if they fit
+            self._place()
+        else:
+            self._repack()
 
     def _repack(self, n_envs: int | None = None, capacity: int | None = None, shrink: np.ndarray | None = None,
                 low: np.ndarray | None = None, inv_range: np.ndarray | None = None) -> None:  # fmt: skip
