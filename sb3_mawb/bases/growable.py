@@ -120,10 +120,12 @@ def repacked(
         todo.append((arena, first, start, parts, data))
     for arena, first, start, parts, data in todo:
         arena[start : start + data.shape[0]] = data
-        for i, a in enumerate(parts):
-            h = 1 + PART * (first + i)
-            int_arena[h : h + PART] = (start, *(a.shape + (1,) * (3 - a.ndim)))
+        rows = []
+        for a in parts:
+            rows.append((start, *(a.shape + (1,) * (3 - a.ndim))))
             start += a.size
+        if rows:  # the parts' header entries are consecutive: one write
+            int_arena[1 + PART * first : 1 + PART * (first + len(rows))] = np.array(rows, dtype=np.int64).ravel()
     return True
 
 
@@ -161,8 +163,8 @@ def unpacked(ints: np.ndarray, floats: np.ndarray, n_ints: int, ndims: list[int]
     :param first: the number of the first part to view.
     """
     views = []
-    for i, ndim in enumerate(ndims, start=first):
-        offset, d0, d1, d2 = (int(x) for x in ints[1 + PART * i : 1 + PART * (i + 1)])
-        arena = ints if i < n_ints else floats
-        views.append(arena[offset : offset + d0 * d1 * d2].reshape((d0, d1, d2)[:ndim]))
+    rows = ints[1 + PART * first : 1 + PART * (first + len(ndims))].reshape(-1, PART).tolist()
+    for i, (ndim, (offset, d0, d1, d2)) in enumerate(zip(ndims, rows, strict=True), start=first):
+        part = (ints if i < n_ints else floats)[offset : offset + d0 * d1 * d2]
+        views.append(part if ndim == 1 else part.reshape((d0, d1, d2)[:ndim]))
     return views

@@ -231,11 +231,11 @@ BOOTSTRAP, END, FOUND = 1, 2, 4
 CLIPPED, ALPHA_MOVED, ACTION = 1, 2, 4
 NOT_FINITE, DIVERGED = -1, -2
 #: the learner's int parts: the layout (its entries ``M_*``: the number of environments, of active sets and the
-#: kind of the basis' search), per environment four trace parts (ids, actions, ``pos``, count), the basis' search
-#: ints, then per active set its ints and its atom query's ints
+#: kind of the basis' search), per environment four trace parts (ids, actions, ``pos``, count), per active set its
+#: ints and its atom query's ints, then the basis' search ints (last: they change with every growth)
 META, M_ENVS, M_SETS, M_KIND = 0, 0, 1, 2
 #: the learner's float parts, numbered from the first after the int parts: these, one trace value part per
-#: environment, the basis' search floats, then per active set its floats and its atom query's floats
+#: environment, per active set its floats and its atom query's floats, then the basis' search floats
 P_PARAMS, P_WEIGHTS, P_LOG_ALPHA, P_H, P_ETA, P_XHAT, P_SHRINK, P_LOW, P_INV_RANGE, P_Q, P_VALUES = range(11)
 
 
@@ -249,10 +249,9 @@ def _float_base(l_ints):  # pragma: no cover - compiled
 @njit(cache=True)
 def _active_set(l_ints, l_floats, j):  # pragma: no cover - compiled
     """Active set ``j``'s ``(count and ids and owners, s and values)`` parts and its query's ``(ints, floats)``."""
-    meta = part1(l_ints, l_ints, META)
-    n_envs = meta[M_ENVS]
-    i = 2 + 4 * n_envs + 2 * j
-    f = _float_base(l_ints) + P_VALUES + n_envs + 1 + 2 * j
+    n_envs = part1(l_ints, l_ints, META)[M_ENVS]
+    i = 1 + 4 * n_envs + 2 * j
+    f = _float_base(l_ints) + P_VALUES + n_envs + 2 * j
     return (
         part1(l_ints, l_ints, i), part1(l_floats, l_ints, f), part1(l_ints, l_ints, i + 1),
         part1(l_floats, l_ints, f + 1),
@@ -265,7 +264,7 @@ def _scale_and_find(obs, l_ints, l_floats, set_ints, set_floats, q_ints, q_float
     search in the learner's arenas; return :func:`~sb3_mawb.bases.scaling.scale_into`'s clip flag (-1: not finite,
     nothing found)."""
     meta = part1(l_ints, l_ints, META)
-    n_envs = meta[M_ENVS]
+    search = 2 * meta[M_SETS]  # the search's parts follow the sets'
     base = _float_base(l_ints)
     low = part1(l_floats, l_ints, base + P_LOW)
     d = low.shape[0]
@@ -274,8 +273,9 @@ def _scale_and_find(obs, l_ints, l_floats, set_ints, set_floats, q_ints, q_float
     clipped = scale_into(obs, low, part1(l_floats, l_ints, base + P_INV_RANGE), s)
     if clipped >= 0:
         set_ints[0] = active_functions(
-            meta[M_KIND], s, part1(l_ints, l_ints, 1 + 4 * n_envs), part1(l_floats, l_ints, base + P_VALUES + n_envs),
-            q_ints, q_floats, set_ints[1 : 1 + m], set_floats[d:], set_ints[1 + m :],
+            meta[M_KIND], s, part1(l_ints, l_ints, 1 + 4 * meta[M_ENVS] + search),
+            part1(l_floats, l_ints, base + P_VALUES + meta[M_ENVS] + search), q_ints, q_floats, set_ints[1 : 1 + m],
+            set_floats[d:], set_ints[1 + m :],
         )  # fmt: skip
     return clipped
 

@@ -178,41 +178,50 @@ class SarsaLambda:
             TraceStore(0, self.n_actions, (*views[1 + 4 * k : 5 + 4 * k], views[base + P_VALUES + k]))
             for k in range(n_envs)
         ]
-        self._place_sets(search_ints, search_floats, kind)
+        self._place_sets(kind)
 
     def _search_parts(self) -> tuple[list[np.ndarray], list[np.ndarray], int]:
-        """The basis' search (its kernel's ints and floats) and every held set's arrays and its query's, each set
+        """Every held set's arrays and its query's, then the basis' search (its kernel's ints and floats), each set
         refreshed first: ``(int parts, float parts, kind)`` as the arenas' last parts hold them."""
         for active in self._sets:
             active.refresh()
         kind, b_ints, b_floats = self._sets[0].search[:3] if self._sets else NO_KERNEL
-        ints, floats = [b_ints], [b_floats]
+        ints: list[np.ndarray] = []
+        floats: list[np.ndarray] = []
         for active in self._sets:
             ints += [active.ints, active.search[3]]
             floats += [active.floats, active.search[4]]
         self._version = self._sets[0].basis.version if self._sets else -1
-        return ints, floats, kind
+        return ints + [b_ints], floats + [b_floats], kind
 
-    def _place_sets(self, ints: list[np.ndarray], floats: list[np.ndarray], kind: int) -> None:
-        """Point every held set at its parts of the arenas (which hold ``ints`` and ``floats`` from the search's
-        first int part and its first float part on)."""
-        first_int = 1 + 4 * len(self.trace_sets)
-        int_views = unpacked(self.ints, self.floats, self._n_int_parts, [1] * len(ints), first_int)
-        first_float = self._n_int_parts + P_VALUES + len(self.trace_sets)
-        float_views = unpacked(self.ints, self.floats, self._n_int_parts, [1] * len(floats), first_float)
+    def _place_sets(self, kind: int, first: int = 0) -> None:
+        """Point every held set at its parts of the arenas, viewing the search's parts from the ``first``-th on
+        anew (those before it stand)."""
+        n_envs, n = len(self.trace_sets), 2 * len(self._sets) + 1
+        first_int, first_float = 1 + 4 * n_envs + first, self._n_int_parts + P_VALUES + n_envs + first
+        int_views = unpacked(self.ints, self.floats, self._n_int_parts, [1] * (n - first), first_int)
+        float_views = unpacked(self.ints, self.floats, self._n_int_parts, [1] * (n - first), first_float)
+        if first:
+            int_views, float_views = self._views[0][:first] + int_views, self._views[1][:first] + float_views
+        self._views = int_views, float_views
         for j, active in enumerate(self._sets):
-            search = (kind, int_views[0], float_views[0], int_views[2 + 2 * j], float_views[2 + 2 * j])
-            active.place(j, search, int_views[1 + 2 * j], float_views[1 + 2 * j])
+            search = (kind, int_views[-1], float_views[-1], int_views[2 * j + 1], float_views[2 * j + 1])
+            active.place(j, search, int_views[2 * j], float_views[2 * j])
 
     def _place(self) -> None:
-        """Follow the basis' growth: write the search and the sets again at the arenas' end (in place when they fit,
-        else everything into fresh arenas)."""
+        """Follow the basis' growth: write the search (and the sets, if one of them took arrays of its own) again
+        at the arenas' end, in place when they fit (else everything into fresh arenas)."""
         ints, floats, kind = self._search_parts()
+        views = self._views
+        moved = any(a is not b for a, b in zip(ints[:-1], views[0][:-1], strict=True)) or any(
+            a is not b for a, b in zip(floats[:-1], views[1][:-1], strict=True)
+        )
+        first = 0 if moved else len(ints) - 1  # the sets' arrays are their placed views: only the search moves
         n_envs = len(self.trace_sets)
-        first_float = self._n_int_parts + P_VALUES + n_envs
-        if repacked(self.ints, self.floats, self._n_int_parts, 1 + 4 * n_envs, ints, first_float, floats):
+        first_int, first_float = 1 + 4 * n_envs + first, self._n_int_parts + P_VALUES + n_envs + first
+        if repacked(self.ints, self.floats, self._n_int_parts, first_int, ints[first:], first_float, floats[first:]):
             self._meta[M_KIND] = kind
-            self._place_sets(ints, floats, kind)
+            self._place_sets(kind, first)
         else:
             self._repack()
 
