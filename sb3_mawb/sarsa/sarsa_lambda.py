@@ -136,6 +136,8 @@ class SarsaLambda:
         auto = (capacity, self.n_actions) if self.step_sizes else (1, 1)
         self._sets: list[ActiveSet] = []
         self._version = -1
+        #: the views of the search's parts the sets were placed with (ints, floats)
+        self._views: tuple[list[np.ndarray], list[np.ndarray]] = ([], [])
         self._pack(
             traces=[empty_traces(capacity, self.n_actions)],
             params=np.zeros(N_PARAMS),
