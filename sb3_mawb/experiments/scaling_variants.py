@@ -598,7 +598,8 @@ def cross_split_run(
     model = make_model(config, task_seed(config, run))
     basis = model.policy.features_extractor.basis
     assert isinstance(basis, RuleBasis)  # the default mode's
-    adapt, steps, made = basis.adapt, [0], {}
+    adapt, steps = basis.adapt, [0]
+    made: dict[str, int] = {}
 
     def crossed(
         s: np.ndarray, query: AtomQuery, idx: np.ndarray, val: np.ndarray, own: np.ndarray, n: int, action: int,
