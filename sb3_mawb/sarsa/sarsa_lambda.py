@@ -241,8 +241,7 @@ class SarsaLambda:
                 f"{len(self.trace_sets)}), got {len(sets)}; call set_n_envs first."
             )
         same = len(sets) == len(self._sets)
-        for active in self._sets:
-            active.part = -1
+        self._release_sets()
         self._sets = list(sets)
         if same:  # the arenas' layout stands (another learn): write the new sets in place if they fit
             self._place()
@@ -358,10 +357,14 @@ class SarsaLambda:
     def set_n_envs(self, n: int) -> None:
         """Keep ``n`` trace stores, one per environment: the first ``n`` stay, new ones start with no trace."""
         if n != len(self.trace_sets):
-            for active in self._sets:
-                active.part = -1
-            self._sets = []
+            self._release_sets()
             self._repack(n_envs=int(n))
+
+    def _release_sets(self) -> None:
+        """Detach every attached active set (its ``part`` becomes -1: held by no learner's arenas)."""
+        for active in self._sets:
+            active.part = -1
+        self._sets = []
 
     def apply(self, growth: Growth, capacity: int, shrink: np.ndarray | None = None) -> None:
         """Apply one adaptation step's changes (see :class:`~sb3_mawb.bases.base.Growth`) to the weights and every
