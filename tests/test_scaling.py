@@ -14,8 +14,10 @@ from sb3_mawb.experiments.scaling import (
     REFERENCES,
     append_record,
     drive,
+    exponent,
     load_records,
     mean_se,
+    plot,
     reference_row,
     sweep,
     table,
@@ -81,3 +83,24 @@ def test_mean_se() -> None:
     assert mean_se([1.0, 2.0, 3.0]) == pytest.approx((2.0, 1.0 / math.sqrt(3.0)))
     assert mean_se([5.0]) == (5.0, 0.0)
     assert np.isfinite(mean_se([1.0, 1.0])[1])
+
+
+def test_exponent_and_plot_of_a_power_law(tmp_path: Path) -> None:
+    rows = [
+        dict(
+            dims=d,
+            seconds=(2.0 * d**1.5, 0.1 * d),
+            final=(-10.0 * d, 5.0),
+            runs=3,
+            **{"never changing lanes": (-300.0, 9.0)},
+        )
+        for d in (10, 20, 40)
+    ]
+    assert exponent(rows) == pytest.approx(1.5, abs=1e-9)
+    assert math.isnan(exponent(rows[:1]))
+    path = plot(rows, tmp_path / "figures" / "scaling.png", "three widths")
+    assert path == tmp_path / "figures" / "scaling.png"
+    from matplotlib.image import imread
+
+    image = imread(path)
+    assert image.shape[:2] == (400, 1100) and float(image[..., :3].min()) < 0.5

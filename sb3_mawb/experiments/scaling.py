@@ -182,3 +182,54 @@ def table(records: list[dict[str, Any]], mode: str) -> list[dict[str, Any]]:
             row["margin"] = (final[0] - floor[0]) / max(np.hypot(final[1], floor[1]), 1e-12)
         rows.append(row)
     return rows
+
+
+def exponent(rows: list[dict[str, Any]]) -> float:
+    """The exponent ``p`` of the least-squares fit ``log seconds = p log D + c`` over :func:`table`'s rows (the
+    learner's CPU seconds against the state dimensions D; figure 7.15, where the thesis reads "quadratic"); NaN for
+    fewer than two widths."""
+    if len(rows) < 2:
+        return float("nan")
+    dims = np.log([row["dims"] for row in rows])
+    return float(np.polyfit(dims, np.log([row["seconds"][0] for row in rows]), 1)[0])
+
+
+def plot(rows: list[dict[str, Any]], path: Path, title: str) -> Path:
+    """Figures 7.15 and 7.16 from :func:`table`'s rows, side by side: the learner's CPU seconds per width (mean ±
+    s.e.) with the fitted power law of :func:`exponent`, and the return of the last episode (mean ± s.e.) beside the
+    returns of :data:`REFERENCES`, as a PNG at ``path``.
+
+    :param rows: :func:`table`'s rows of one mode.
+    :param path: the PNG to write (its folder is made).
+    :param title: the figure's title.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    dims = np.array([row["dims"] for row in rows], dtype=np.float64)
+    seconds, seconds_se = np.array([row["seconds"] for row in rows]).T
+    final, final_se = np.array([row["final"] for row in rows]).T
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
+    left.errorbar(dims, seconds, yerr=seconds_se, marker="o", capsize=3, label="MAWB")
+    p = exponent(rows)
+    if np.isfinite(p):
+        c = np.polyfit(np.log(dims), np.log(seconds), 1)[1]
+        left.plot(dims, np.exp(c) * dims**p, "--", color="grey", label=f"fit: D^{p:.2f}")
+    left.set(xlabel="state dimensions", ylabel="learner CPU seconds, 20 x 1000 steps", title="time")
+    right.errorbar(dims, final, yerr=final_se, marker="o", capsize=3, color="tab:green", label="MAWB")
+    for name, style in zip(REFERENCES, (":", "--", "-."), strict=True):
+        if all(name in row for row in rows):
+            ref = np.array([row[name][0] for row in rows])
+            right.plot(dims, ref, style, color="grey", label=name)
+    right.set(xlabel="state dimensions", ylabel="return of the last episode", title="return")
+    for ax in (left, right):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
