@@ -39,9 +39,10 @@ TARGETS: dict[tuple[str, str], float] = {
     ("MountainCar-v0", "MAWB 5.0/0.1 per-action (adapting)"): 0.6,
     ("MountainCar-v0", "MAWB 5.0/0.1 shared (adapting)"): 0.6,
 }
-#: the floor row: the limit plus SB3's callback calls and entering the step's compiled calls (no work), for this basis
+#: the floor row: the limit plus entering the step's compiled call (no work), for this basis (``learn`` without a
+#: callback skips SB3's per-step callback calls)
 FLOOR_CONFIG = "bspline o2 s2"
-FLOOR = f"floor for {FLOOR_CONFIG}: limit + callbacks + entering the one compiled call"
+FLOOR = f"floor for {FLOOR_CONFIG}: limit + entering the one compiled call"
 
 
 def main() -> None:

@@ -6,6 +6,7 @@ import glob
 
 import numpy as np
 import pytest
+from helpers import Actions
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from sb3_mawb.callbacks import ADAPTIVE_STEPS, AdaptationSchedule, BasisFigure, BasisLogger
@@ -130,3 +131,16 @@ def test_episode_recorder_stops_after_n_episodes_and_records_monitor_values() ->
     assert recorder.returns == [-float(row[2]) for row in recorder.rows]  # -1 per step, no terminal bonus
     assert all(row[3] == 36 for row in recorder.rows)
     assert recorder.rows[0][4] <= recorder.rows[1][4] <= recorder.rows[2][4]
+
+
+def test_the_loop_without_a_callback_learns_what_it_learns_with_a_callback_that_sees_every_step() -> None:
+    # with no callback the loop skips SB3's do-nothing stand-in; a callback given (here in a list) sees every step
+    plain = AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0", seed=3)
+    plain.learn(700)
+    counter = Actions()
+    watched = AdaptiveLinearSarsa("WaveletPolicy", "MountainCar-v0", seed=3)
+    watched.learn(700, callback=[counter])
+    assert counter.n_calls == 700 and len(counter.actions) == 700 and set(counter.actions) == {0, 1, 2}
+    np.testing.assert_array_equal(plain.extractor.weights, watched.extractor.weights)
+    assert np.abs(plain.extractor.weights).sum() > 0.0
+    assert plain._no_callback and not watched._no_callback

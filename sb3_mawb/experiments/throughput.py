@@ -10,7 +10,6 @@ import gymnasium as gym
 import numpy as np
 from numba import njit
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -79,7 +78,7 @@ def _enter(*args):  # pragma: no cover - compiled
 
 def floor_rate(make: Callable[[], AdaptiveLinearSarsa], steps: int, seed: int) -> float:
     """Steps/s of the least any ``AdaptiveLinearSarsa`` step can cost with this model's basis: the VecEnv limit's
-    loop plus SB3's per-step callback calls and entering the step's one compiled call
+    loop plus entering the step's one compiled call
     (:func:`~sb3_mawb.sarsa.kernels.transition`) with arrays of the model's sizes, doing no work.
 
     :param make: builds the model (an ``AdaptiveLinearSarsa`` on a single registered env).
@@ -99,8 +98,6 @@ def floor_rate(make: Callable[[], AdaptiveLinearSarsa], steps: int, seed: int) -
     uniforms = np.zeros(4)
     assert model.env is not None
     env, actions = random_vecenv(model.env.envs[0].spec.id, steps, seed)  # type: ignore[attr-defined]
-    callback = CallbackList([])
-    callback.init_callback(model)
 
     def enter(obs: np.ndarray) -> int:
         return _enter(obs, sarsa.ints, sarsa.floats, uniforms, 0, 0, -1.0, 1, 0)
@@ -110,6 +107,4 @@ def floor_rate(make: Callable[[], AdaptiveLinearSarsa], steps: int, seed: int) -
     for t in range(steps):
         new_obs, rewards, dones, infos = env.step(actions[t])
         enter(new_obs[0])  # type: ignore[index]
-        callback.update_locals({"new_obs": new_obs, "rewards": rewards, "dones": dones, "infos": infos})
-        callback.on_step()
     return steps / (clock() - start)

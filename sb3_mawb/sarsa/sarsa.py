@@ -14,7 +14,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm, maybe_make_env
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, ConvertCallback
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
@@ -239,6 +239,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         self._adaptive = self.basis if isinstance(self.basis, AdaptiveBasis) else None
         self._compiled = self.basis.kernel().kind != KERNEL_NONE
         self._envs: list[EnvSlot] = []
+        self._no_callback = False
 
     def _hyperparameter_set(self, name: str) -> None:
         """Keep what follows from a hyperparameter in step once the model is built: a new ``learning_rate`` is a new
@@ -307,6 +308,7 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         return [
             *super()._excluded_save_params(), "_envs", "_ext", "_policy_attributes", "_sarsa", "_adaptive",
             "_compiled", "_env_ids", "_actions", "_action_offset", "_constant", "_schedule", "_decay_end",
+            "_no_callback",
         ]  # fmt: skip
 
     def _uniform_index(self) -> int:
@@ -540,11 +542,12 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
         if ended:
             self._update_info_buffer(infos, dones)
             callback.on_rollout_end()
-        callback.update_locals(
-            {"new_obs": new_obs, "rewards": rewards, "dones": dones, "infos": infos, "actions": actions}
-        )
-        if not callback.on_step():
-            return False
+        if not self._no_callback:
+            callback.update_locals(
+                {"new_obs": new_obs, "rewards": rewards, "dones": dones, "infos": infos, "actions": actions}
+            )
+            if not callback.on_step():
+                return False
         if ended:
             if log_interval is not None and self._episode_num // log_interval > episodes // log_interval:
                 self.dump_logs()
@@ -580,6 +583,8 @@ class AdaptiveLinearSarsa(BaseAlgorithm):
             total_timesteps, callback, reset_num_timesteps, tb_log_name or self.extractor.run_name, progress_bar
         )
         callback.on_training_start(locals(), globals())
+        # no callback given: SB3's stand-in (ConvertCallback of None) does nothing per step, so the loop skips it
+        self._no_callback = type(callback) is ConvertCallback and callback.callback is None
         self._setup_episodes(reset_num_timesteps)
         callback.on_rollout_start()
         while self.num_timesteps < total_timesteps and self._do_one_step(callback, log_interval):
